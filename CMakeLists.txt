@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.13)
+
+find_package(deal.II 9.4 REQUIRED HINTS ${DEAL_II_DIR} $ENV{DEAL_II_DIR})
+deal_ii_initialize_cached_variables()
+
+project(geompm LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(GEOMPM_NATIVE "Compile the hot loops for this machine's CPU (-march=native)" ON)
+option(GEOMPM_TESTS "Build the unit tests and register the verification tests" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# VTK 9.1 (Debian 12): name the modules, otherwise its config asks for Qt5.
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(TBB QUIET)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+file(GLOB_RECURSE GEOMPM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/source/*.cc)
+list(REMOVE_ITEM GEOMPM_SOURCES ${CMAKE_SOURCE_DIR}/source/main.cc)
+
+add_library(geompm_core STATIC ${GEOMPM_SOURCES})
+target_include_directories(geompm_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_link_libraries(geompm_core ${VTK_LIBRARIES} Eigen3::Eigen)
+deal_ii_setup_target(geompm_core)
+if(GEOMPM_NATIVE)
+  target_compile_options(geompm_core PRIVATE -O3 -march=native)
+endif()
+
+add_executable(geompm ${CMAKE_SOURCE_DIR}/source/main.cc)
+target_link_libraries(geompm geompm_core)
+deal_ii_setup_target(geompm)
+
+if(GEOMPM_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

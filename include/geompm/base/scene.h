@@ -1,0 +1,159 @@
+#pragma once
+// Plain description of a scene, filled from a parameter file by
+// SceneReader (source/base/scene_reader.cc). No deal.II types here, so every
+// subsystem can include it cheaply.
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace geompm
+{
+  /// Grid face order used everywhere: left, right, bottom, top.
+  enum class Face : unsigned
+  {
+    left   = 0,
+    right  = 1,
+    bottom = 2,
+    top    = 3
+  };
+
+  /// Grid boundary conditions (SPEC 1, step 4).
+  enum class BoundaryType
+  {
+    fixed, ///< both velocity components zero
+    slip,  ///< normal component zero (also a symmetry plane)
+    free   ///< no constraint; points that cross it are deleted
+  };
+
+  enum class ShapeFunctionType
+  {
+    linear,
+    gimp ///< uGIMP, l_p = h / (2 n_ppc)
+  };
+
+  enum class MaterialType
+  {
+    elastic,
+    von_mises
+  };
+
+  struct MaterialSpec
+  {
+    std::string  name;
+    MaterialType type = MaterialType::elastic;
+    double       density         = 0; ///< kg/m^3
+    double       shear_modulus   = 0; ///< G, Pa
+    double       poisson_ratio   = 0; ///< nu
+    double       shear_strength  = 0; ///< s_u, Pa (von Mises)
+
+    double bulk_modulus() const
+    {
+      return 2. * shear_modulus * (1. + poisson_ratio) /
+             (3. * (1. - 2. * poisson_ratio));
+    }
+    /// P-wave modulus K + 4G/3, for the CFL wave speed.
+    double p_wave_modulus() const
+    {
+      return bulk_modulus() + 4. / 3. * shear_modulus;
+    }
+  };
+
+  struct BodySpec
+  {
+    std::string name;
+    std::string material;
+    unsigned    material_index = 0;
+    std::string shape; ///< rectangle | polygon | trapezoid | circle
+    /// The outline as a polygon (rectangle, polygon, trapezoid), or empty
+    /// for a circle.
+    std::vector<std::array<double, 2>> outline;
+    std::array<double, 2>              center = {{0, 0}};
+    double                             radius = 0;
+    unsigned                           points_per_cell = 2;
+    /// Two deal.II FunctionParser expressions in x, y.
+    std::array<std::string, 2> initial_velocity = {{"0", "0"}};
+    /// sxx, syy, sxy, szz (tension positive).
+    std::array<double, 4> initial_stress = {{0, 0, 0, 0}};
+
+    /// Bounding box xmin, ymin, xmax, ymax.
+    std::array<double, 4> bounding_box() const;
+    bool                  contains(double x, double y) const;
+  };
+
+  struct GridSpec
+  {
+    std::array<double, 2>       origin   = {{0, 0}};
+    std::array<unsigned, 2>     n_cells  = {{1, 1}};
+    double                      cell_size = 1;
+    std::array<BoundaryType, 4> boundary = {{BoundaryType::slip,
+                                             BoundaryType::slip,
+                                             BoundaryType::slip,
+                                             BoundaryType::slip}};
+    double x_max() const { return origin[0] + n_cells[0] * cell_size; }
+    double y_max() const { return origin[1] + n_cells[1] * cell_size; }
+  };
+
+  struct TimeSpec
+  {
+    double   end_time        = 1;
+    double   cfl             = 0.5;
+    unsigned max_steps       = 0;
+    double   fixed_time_step = 0;
+  };
+
+  struct MpmSpec
+  {
+    ShapeFunctionType shape_functions      = ShapeFunctionType::gimp;
+    double            flip_fraction        = 1;
+    bool              musl                 = false; ///< MUSL instead of USL
+    double            density_scaling      = 1;
+    double            reference_velocity   = 0;
+    unsigned          sort_interval        = 20;
+    unsigned          threads              = 0;
+  };
+
+  struct GeostaticSpec
+  {
+    bool                     enabled       = false;
+    std::vector<std::string> bodies; ///< empty = all bodies
+    double                   unit_weight   = 0;
+    double                   k0            = 1;
+    double                   surface_level = 0;
+  };
+
+  struct SurchargeSpec
+  {
+    int    body     = -1; ///< index, -1 = none
+    Face   face     = Face::top;
+    double pressure = 0;
+  };
+
+  struct OutputSpec
+  {
+    std::string directory;
+    double      series_interval   = 0;
+    double      snapshot_interval = 0;
+    bool        write_grid        = false;
+    bool        write_final_points = false;
+    double      progress_interval = 2;
+  };
+
+  struct Scene
+  {
+    std::string                name   = "scene";
+    std::string                solver = "MPM";
+    std::string                parameter_file;
+    GridSpec                   grid;
+    TimeSpec                   time;
+    MpmSpec                    mpm;
+    std::array<double, 2>      gravity = {{0, 0}};
+    GeostaticSpec              geostatic;
+    SurchargeSpec              surcharge;
+    std::vector<MaterialSpec>  materials;
+    std::vector<BodySpec>      bodies;
+    OutputSpec                 output;
+    /// The parameters as used (deal.II PRM text), written to the output.
+    std::string                used_parameters;
+  };
+} // namespace geompm

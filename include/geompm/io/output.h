@@ -1,0 +1,77 @@
+#pragma once
+// Output writers: series.csv, summary.json, VTU of points (VTK, binary,
+// compressed) and the .pvd index for ParaView.
+
+#include <geompm/mpm/point_store.h>
+
+#include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace geompm
+{
+  /// A JSON object built in insertion order (enough for summary.json).
+  class JsonObject
+  {
+  public:
+    JsonObject &add(const std::string &key, double value);
+    JsonObject &add(const std::string &key, long value);
+    JsonObject &add(const std::string &key, unsigned long value)
+    {
+      return add(key, static_cast<long>(value));
+    }
+    JsonObject &add(const std::string &key, int value) { return add(key, static_cast<long>(value)); }
+    JsonObject &add(const std::string &key, unsigned value)
+    {
+      return add(key, static_cast<long>(value));
+    }
+    JsonObject &add(const std::string &key, bool value);
+    JsonObject &add(const std::string &key, const std::string &value);
+    JsonObject &add(const std::string &key, const char *value)
+    {
+      return add(key, std::string(value));
+    }
+    JsonObject &add(const std::string &key, const JsonObject &value);
+    JsonObject &add_null(const std::string &key);
+    std::string str(unsigned indent = 0) const;
+    void        write(const std::string &filename) const;
+
+  private:
+    std::vector<std::pair<std::string, std::string>> entries_;
+    std::vector<bool>                                 nested_;
+  };
+
+  std::string json_escape(const std::string &s);
+
+  /// series.csv: a header then one row per call.
+  class SeriesWriter
+  {
+  public:
+    void open(const std::string &filename, const std::vector<std::string> &columns);
+    void write_row(const std::vector<double> &values);
+    bool is_open() const { return out_.is_open(); }
+
+  private:
+    std::ofstream out_;
+  };
+
+  /// A ParaView collection: (time, file) pairs.
+  class PvdIndex
+  {
+  public:
+    void add(double time, const std::string &file) { entries_.emplace_back(time, file); }
+    void write(const std::string &filename) const;
+    bool empty() const { return entries_.empty(); }
+
+  private:
+    std::vector<std::pair<double, std::string>> entries_;
+  };
+
+  /// The points as VTK vertices with their fields (binary appended, zlib).
+  void write_points_vtu(const std::string &filename, const PointStore &points);
+
+  /// The points as CSV (id, body, x0, y0, x, y, vx, vy, mass, volume,
+  /// sxx, syy, sxy, szz, xi).
+  void write_points_csv(const std::string &filename, const PointStore &points);
+} // namespace geompm

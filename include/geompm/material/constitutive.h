@@ -1,0 +1,118 @@
+#pragma once
+// Constitutive models shared by the MPM points and (later) the FE
+// integration points. Each model is a small value class with an inline
+// per-point kernel, so the MPM inner loop calls it without a virtual call;
+// MaterialLibrary dispatches once per point on a small enum.
+//
+// Stress components, plane strain, tension positive: s = {xx, yy, xy, zz}.
+// Velocity gradient L = {dvx/dx, dvx/dy, dvy/dx, dvy/dy}.
+
+#include <geompm/base/scene.h>
+
+#include <cmath>
+#include <vector>
+
+namespace geompm
+{
+  /// Objective (Jaumann) rotation of the stress over dt, then the elastic
+  /// increment C : D dt (plane strain, D_zz = 0).
+  inline void jaumann_elastic_trial(const double L[4], const double dt,
+                                    const double lambda, const double two_g,
+                                    double s[4])
+  {
+    // spin W = (L - L^T)/2, W_01 = w; (W s - s W) = [[2wc, w(b-a)],[., -2wc]]
+    const double w   = 0.5 * (L[1] - L[2]) * dt;
+    const double a   = s[0], b = s[1], c = s[2];
+    const double dxx = L[0] * dt, dyy = L[3] * dt, dxy = 0.5 * (L[1] + L[2]) * dt;
+    const double lt  = lambda * (dxx + dyy);
+    s[0] = a + 2. * w * c + lt + two_g * dxx;
+    s[1] = b - 2. * w * c + lt + two_g * dyy;
+    s[2] = c + w * (b - a) + two_g * dxy;
+    s[3] = s[3] + lt;
+  }
+
+  /// sqrt(J2) of the 3D deviator of (s_xx, s_yy, s_xy, s_zz).
+  inline double sqrt_j2(const double s[4])
+  {
+    const double p = (s[0] + s[1] + s[3]) / 3.;
+    const double a = s[0] - p, b = s[1] - p, z = s[3] - p;
+    return std::sqrt(0.5 * (a * a + b * b + z * z) + s[2] * s[2]);
+  }
+
+  /// Linear elastic, hypoelastic with the Jaumann rate.
+  struct ElasticModel
+  {
+    double lambda = 0, two_g = 0;
+    explicit ElasticModel(const MaterialSpec &m)
+      : lambda(m.bulk_modulus() - 2. / 3. * m.shear_modulus)
+      , two_g(2. * m.shear_modulus)
+    {}
+    void update(const double L[4], const double dt, double s[4]) const
+    {
+      jaumann_elastic_trial(L, dt, lambda, two_g, s);
+    }
+  };
+
+  /// von Mises elastic-perfectly plastic: yield sqrt(J2) = s_u, radial
+  /// return; the increment of equivalent plastic shear strain is
+  /// dxi = (sqrt(J2_trial) - s_u) / G (SPEC 4), and the dissipated work
+  /// per unit volume s_u dxi.
+  struct VonMisesModel
+  {
+    double lambda = 0, two_g = 0, g = 0, su = 0;
+    explicit VonMisesModel(const MaterialSpec &m)
+      : lambda(m.bulk_modulus() - 2. / 3. * m.shear_modulus)
+      , two_g(2. * m.shear_modulus)
+      , g(m.shear_modulus)
+      , su(m.shear_strength)
+    {}
+    /// Returns dxi (0 when elastic).
+    double update(const double L[4], const double dt, double s[4], const double s_u) const
+    {
+      jaumann_elastic_trial(L, dt, lambda, two_g, s);
+      return radial_return(s, s_u);
+    }
+    double radial_return(double s[4], const double s_u) const
+    {
+      const double q = sqrt_j2(s);
+      if (q <= s_u)
+        return 0.;
+      const double p     = (s[0] + s[1] + s[3]) / 3.;
+      const double scale = s_u / q;
+      s[0] = p + (s[0] - p) * scale;
+      s[1] = p + (s[1] - p) * scale;
+      s[3] = p + (s[3] - p) * scale;
+      s[2] *= scale;
+      return (q - s_u) / g;
+    }
+  };
+
+  /// Elastic strain energy per unit volume from the stress:
+  /// p^2/(2K) + J2/(2G).
+  inline double elastic_energy_density(const double s[4], const double K, const double G)
+  {
+    const double p = (s[0] + s[1] + s[3]) / 3.;
+    const double q = sqrt_j2(s);
+    return p * p / (2. * K) + q * q / (2. * G);
+  }
+
+  /// The materials of a scene, addressed by index, with what each needs.
+  class MaterialLibrary
+  {
+  public:
+    explicit MaterialLibrary(const std::vector<MaterialSpec> &specs);
+    const MaterialSpec &spec(unsigned i) const { return specs_[i]; }
+    unsigned            size() const { return specs_.size(); }
+    /// True if material i carries plastic history (xi).
+    bool has_history(unsigned i) const { return specs_[i].type == MaterialType::von_mises; }
+    bool any_history() const;
+
+    const ElasticModel & elastic(unsigned i) const { return elastic_[i]; }
+    const VonMisesModel &von_mises(unsigned i) const { return von_mises_[i]; }
+
+  private:
+    std::vector<MaterialSpec>  specs_;
+    std::vector<ElasticModel>  elastic_;
+    std::vector<VonMisesModel> von_mises_;
+  };
+} // namespace geompm

@@ -1,0 +1,40 @@
+#pragma once
+// The MPM background grid: a deal.II Triangulation (structured rectangle of
+// square cells, boundary ids 0..3 = left, right, bottom, top) whose FE_Q(1)
+// DoF numbering gives the node numbering of the output. The hot loops use
+// the equivalent structured index (i, j) directly: a point's cell is
+// floor((x - x0)/h), no search. deal.II types stay in the .cc file.
+
+#include <geompm/base/scene.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace geompm
+{
+  class BackgroundGrid
+  {
+  public:
+    explicit BackgroundGrid(const GridSpec &spec);
+    ~BackgroundGrid();
+
+    const GridSpec &spec() const { return spec_; }
+    unsigned        n_cells() const;
+    unsigned        n_nodes() const; ///< (nx + 1)(ny + 1)
+    /// Structured node (i, j) of deal.II DoF d (FE_Q(1)).
+    const std::vector<std::array<unsigned, 2>> &dof_to_node() const { return dof_to_node_; }
+
+    /// Write the grid with nodal fields (one value per deal.II DoF, i.e.
+    /// per structured node via dof_to_node()) through deal.II's DataOut.
+    void write_vtu(const std::string &                     filename,
+                   const std::vector<std::string> &        names,
+                   const std::vector<std::vector<double>> &nodal_values) const;
+
+  private:
+    GridSpec spec_;
+    struct Impl;
+    std::unique_ptr<Impl>                 impl_;
+    std::vector<std::array<unsigned, 2>> dof_to_node_;
+  };
+} // namespace geompm

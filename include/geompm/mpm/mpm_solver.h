@@ -1,0 +1,135 @@
+#pragma once
+// Explicit update-stress-last MPM (SPEC 1): one step is
+//   points_to_grid  -> integrate_grid -> contact -> boundary conditions
+//   -> grid_to_points (velocity, position, F, V, stress).
+// Per-material nodal fields (one field per material) so that Geo-contact
+// can act between them; a single-material scene runs no contact code.
+
+#include <geompm/base/scene.h>
+#include <geompm/material/constitutive.h>
+#include <geompm/mpm/point_store.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace geompm
+{
+  class BackgroundGrid;
+
+  /// Thrown when the state becomes non-finite or a point leaves the grid
+  /// through a wall; the message names the step, the point and the quantity.
+  class Instability : public std::runtime_error
+  {
+  public:
+    using std::runtime_error::runtime_error;
+  };
+
+  class MpmSolver
+  {
+  public:
+    explicit MpmSolver(const Scene &scene);
+    ~MpmSolver();
+
+    /// Full run with output and summary; returns the exit status
+    /// (0 completed, 3 unstable).
+    int run();
+
+    /// Seed points, set initial stress and loads, compute the first dt.
+    void initialise();
+    /// One USL step of size stable_time_step() (or the fixed step), clipped
+    /// to the end time. Returns the dt used. Throws Instability.
+    double advance();
+    /// dt = CFL h / max_p (c_p + |v_p|) from the current state.
+    double stable_time_step() const;
+    /// Counting sort of the points by cell; drops points marked lost.
+    void sort_points();
+
+    const PointStore &points() const { return points_; }
+    PointStore &      points() { return points_; }
+    double            time() const { return time_; }
+    unsigned long     steps() const { return step_; }
+    unsigned          n_threads() const { return n_threads_; }
+    unsigned long     contact_nodes_visited() const { return contact_nodes_; }
+    /// Bytes of all per-point and grid storage divided by the points.
+    double bytes_per_point() const;
+
+    struct Totals
+    {
+      double mass = 0, momentum_x = 0, momentum_y = 0;
+      double kinetic = 0, elastic = 0;
+      double plastic_work = 0, gravity_work = 0, external_work = 0;
+      double balance_error = 0; ///< (E - W - E0) / max(E0, |W|, E)
+    };
+    Totals totals() const;
+
+  private:
+    template <class Shape>
+    void points_to_grid();
+    void integrate_grid(double dt);
+    /// Nodal velocity slot: 1 = v* (after integration), 3 = MUSL re-map.
+    void contact_between_fields(unsigned slot = 1);
+    void apply_boundary_conditions(unsigned slot = 1);
+    void finish_grid_update();
+    enum G2PPass
+    {
+      g2p_full,
+      g2p_velocity,
+      g2p_kinematics
+    };
+    template <class Shape, int pass>
+    void grid_to_points(double dt);
+    template <class Shape>
+    void remap_momentum();
+    void check_state();
+    [[noreturn]] void report_non_finite() const;
+
+    void write_series_row();
+    void write_snapshot();
+    void write_summary(const std::string &status, const std::string &message,
+                       double wall_seconds) const;
+    std::vector<std::string> series_columns() const;
+
+    Scene                           scene_;
+    MaterialLibrary                 materials_;
+    std::unique_ptr<BackgroundGrid> grid_;
+    PointStore                      points_;
+
+    // structured grid with one ghost node layer on each side
+    unsigned nx_ = 0, ny_ = 0, row_ = 0, nodes_per_field_ = 0, n_fields_ = 1;
+    double   inv_h_ = 1;
+    static constexpr unsigned node_stride = 5; // m, px|vx, py|vy, fx|dvx, fy|dvy
+    std::vector<double>              nodes_;
+    std::vector<std::vector<double>> thread_nodes_;
+    std::vector<std::pair<std::size_t, std::size_t>> chunk_range_; // node ranges
+    std::size_t                      active_lo_ = 0, active_hi_ = 0;
+    double                           tiny_mass_ = 0;
+
+    std::vector<double>       lp_of_body_;   // GIMP half-length, cell units
+    std::vector<double>       wave_speed_;   // per material
+    std::vector<MaterialType> kind_;         // per material
+    std::vector<double>       initial_mass_; // per body, for displacement
+
+    double        time_ = 0, dt_ = 0;
+    unsigned long step_ = 0;
+    double        plastic_work_ = 0, gravity_work_ = 0, external_work_ = 0;
+    double        initial_energy_ = 0;
+    double        max_signal_speed_ = 0;
+    bool          non_finite_ = false, points_lost_ = false;
+    std::string   wall_error_;
+    unsigned      n_threads_ = 1;
+    unsigned long contact_nodes_ = 0;
+    double        point_updates_ = 0;
+    double        compute_seconds_ = 0;
+
+    std::vector<std::uint32_t> order_;
+    std::vector<double>        scratch_;
+    std::vector<std::uint32_t> counts_;
+
+    struct Threads;
+    std::unique_ptr<Threads> threads_;
+    struct Output;
+    std::unique_ptr<Output> output_;
+  };
+} // namespace geompm

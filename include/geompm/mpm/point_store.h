@@ -1,0 +1,42 @@
+#pragma once
+// Material points as structure-of-arrays, sorted by cell every few steps
+// (counting sort) so that a cell's points are contiguous in memory.
+
+#include <cstdint>
+#include <vector>
+
+namespace geompm
+{
+  struct PointStore
+  {
+    // kinematics
+    std::vector<double> x, y, vx, vy;
+    std::vector<double> x0, y0; ///< initial position (displacement, depth)
+    std::vector<double> mass, volume;
+    // deformation gradient F (row-major)
+    std::vector<double> f00, f01, f10, f11;
+    // Cauchy stress, plane strain, tension positive
+    std::vector<double> sxx, syy, sxy, szz;
+    /// Accumulated equivalent plastic shear strain; allocated only when a
+    /// material of the scene has plastic history.
+    std::vector<double> xi;
+    /// Point force (surcharge); allocated only when the scene has one.
+    std::vector<double> fx, fy;
+    std::vector<std::uint16_t> material, body;
+    std::vector<std::uint32_t> id;
+    std::vector<std::uint32_t> cell; ///< cell index at the last sort
+
+    std::size_t size() const { return x.size(); }
+
+    /// Reorder all arrays by @p order (new i <- old order[i]); points not in
+    /// @p order are dropped. @p scratch is reused storage.
+    void permute(const std::vector<std::uint32_t> &order, std::vector<double> &scratch);
+
+    /// Bytes held by the point arrays (capacity).
+    std::size_t memory_bytes() const;
+
+    /// Add one point with zero state and F = I.
+    void push_back(double px, double py, double m, double v, unsigned mat, unsigned b,
+                   bool with_history, bool with_force);
+  };
+} // namespace geompm

@@ -1,0 +1,659 @@
+#include <geompm/base/scene_reader.h>
+
+#include <deal.II/base/function_parser.h>
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/utilities.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace geompm
+{
+  using dealii::ParameterHandler;
+  namespace Patterns = dealii::Patterns;
+
+  namespace
+  {
+    /// deal.II's exception text carries a stack of internal details; the
+    /// user needs its "Additional information" only.
+    std::string user_part(const std::exception &e)
+    {
+      std::string       what = e.what();
+      const std::string key  = "Additional information:";
+      const auto        pos  = what.find(key);
+      if (pos != std::string::npos)
+        what = what.substr(pos + key.size());
+      const auto stack = what.find("Stacktrace:");
+      if (stack != std::string::npos)
+        what = what.substr(0, stack);
+      // collapse whitespace
+      std::string out;
+      bool        space = false;
+      for (char c : what)
+        {
+          if (std::isspace(static_cast<unsigned char>(c)))
+            space = !out.empty();
+          else
+            {
+              if (space)
+                out += ' ';
+              out += c;
+              space = false;
+            }
+        }
+      while (!out.empty() && (out.back() == '-' || out.back() == ' '))
+        out.pop_back();
+      return out;
+    }
+
+    // ---------------------------------------------------------------- declare
+    void declare_grid(ParameterHandler &prm)
+    {
+      prm.enter_subsection("Grid");
+      prm.declare_entry("Origin", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
+                        "Lower-left corner of the background grid (x, y) [m].");
+      prm.declare_entry("Number of cells", "10, 10",
+                        Patterns::List(Patterns::Integer(1), 2, 2),
+                        "Cells in x and y.");
+      prm.declare_entry("Cell size", "1", Patterns::Double(0),
+                        "Side h of the square cells [m].");
+      for (const char *face : {"Left", "Right", "Bottom", "Top"})
+        prm.declare_entry(std::string(face) + " boundary", "slip",
+                          Patterns::Selection("fixed|slip|free"),
+                          "fixed: both velocity components zero; slip: normal "
+                          "component zero (symmetry plane); free: no "
+                          "constraint, points crossing it are deleted.");
+      prm.leave_subsection();
+    }
+
+    void declare_time(ParameterHandler &prm)
+    {
+      prm.enter_subsection("Time");
+      prm.declare_entry("End time", "1", Patterns::Double(0), "Simulated time [s].");
+      prm.declare_entry("CFL number", "0.5", Patterns::Double(0, 1),
+                        "dt = CFL h / max_p(c_p + |v_p|).");
+      prm.declare_entry("Maximum steps", "0", Patterns::Integer(0),
+                        "Stop after this many steps (0 = no limit).");
+      prm.declare_entry("Fixed time step", "0", Patterns::Double(0),
+                        "Use this dt instead of the CFL step (0 = CFL step). "
+                        "The run stops if it exceeds the CFL limit.");
+      prm.leave_subsection();
+    }
+
+    void declare_mpm(ParameterHandler &prm)
+    {
+      prm.enter_subsection("MPM");
+      prm.declare_entry("Shape functions", "GIMP", Patterns::Selection("GIMP|linear"),
+                        "uGIMP with l_p = h/(2 n_ppc), or classic linear MPM.");
+      prm.declare_entry("Update scheme", "USL", Patterns::Selection("USL|MUSL"),
+                        "USL (SPEC 1): L and x from the updated nodal velocity v**; "
+                        "MUSL (Sulsky 1995): L from the point velocities mapped back "
+                        "to the grid (one more transfer, less small-mass noise).");
+      prm.declare_entry("FLIP fraction", "1", Patterns::Double(0, 1),
+                        "Point velocity update: 1 = FLIP, 0 = PIC, between = blend.");
+      prm.declare_entry("Density scaling factor", "1", Patterns::Double(1),
+                        "Mass scaling for quasi-static runs (1 = none). The "
+                        "run reports the Johnson number it implies.");
+      prm.declare_entry("Reference velocity", "0", Patterns::Double(0),
+                        "Velocity for the Johnson number rho v^2/s_u "
+                        "(0 = the largest initial point speed).");
+      prm.declare_entry("Sort interval", "20", Patterns::Integer(1),
+                        "Re-sort the points by cell every this many steps.");
+      prm.declare_entry("Threads", "0", Patterns::Integer(0),
+                        "Worker threads (0 = all cores).");
+      prm.leave_subsection();
+    }
+
+    void declare_loads(ParameterHandler &prm)
+    {
+      prm.enter_subsection("Loads");
+      prm.declare_entry("Gravity", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
+                        "Gravity vector [m/s^2]; rotate it to model a slope.");
+      prm.enter_subsection("Geostatic");
+      prm.declare_entry("Enabled", "false", Patterns::Bool(),
+                        "Initial stress sigma_v = gamma' (surface - y), "
+                        "sigma_h = sigma_zz = K0 sigma_v (compression).");
+      prm.declare_entry("Bodies", "", Patterns::List(Patterns::Anything()),
+                        "Bodies that get it (empty = every body).");
+      prm.declare_entry("Unit weight", "0", Patterns::Double(0),
+                        "Submerged unit weight gamma' [N/m^3].");
+      prm.declare_entry("K0", "1", Patterns::Double(0), "Earth pressure coefficient.");
+      prm.declare_entry("Surface level", "0", Patterns::Double(),
+                        "y of the soil surface [m].");
+      prm.leave_subsection();
+      prm.enter_subsection("Surcharge");
+      prm.declare_entry("Body", "", Patterns::Anything(),
+                        "Body whose face carries the surcharge (empty = none).");
+      prm.declare_entry("Face", "top", Patterns::Selection("top|bottom|left|right"),
+                        "Face of the body's bounding box that is loaded.");
+      prm.declare_entry("Pressure", "0", Patterns::Double(0),
+                        "Surcharge pressure [Pa], pushing into the body.");
+      prm.leave_subsection();
+      prm.leave_subsection();
+    }
+
+    void declare_material(ParameterHandler &prm, const std::string &name)
+    {
+      prm.enter_subsection(name);
+      prm.declare_entry("Type", "elastic", Patterns::Selection("elastic|von Mises"),
+                        "Linear elastic (Jaumann rate) or von Mises "
+                        "elastic-perfectly plastic (radial return).");
+      prm.declare_entry("Density", "1000", Patterns::Double(0), "rho [kg/m^3].");
+      prm.declare_entry("Young's modulus", "0", Patterns::Double(0),
+                        "E [Pa]; give exactly one of E, G.");
+      prm.declare_entry("Shear modulus", "0", Patterns::Double(0),
+                        "G [Pa]; give exactly one of E, G.");
+      prm.declare_entry("Poisson's ratio", "0.3", Patterns::Double(0, 0.5),
+                        "nu (below 0.5).");
+      prm.declare_entry("Undrained shear strength", "0", Patterns::Double(0),
+                        "s_u [Pa], yield sqrt(J2) = s_u (von Mises).");
+      prm.leave_subsection();
+    }
+
+    void declare_body(ParameterHandler &prm, const std::string &name)
+    {
+      prm.enter_subsection(name);
+      prm.declare_entry("Material", "", Patterns::Anything(),
+                        "Name of one of Materials/Names.");
+      prm.declare_entry("Shape", "rectangle",
+                        Patterns::Selection("rectangle|polygon|trapezoid|circle"),
+                        "Outline of the body.");
+      prm.declare_entry("Rectangle", "0, 0, 1, 1", Patterns::List(Patterns::Double(), 4, 4),
+                        "x0, y0, x1, y1 (rectangle).");
+      prm.declare_entry("Center", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
+                        "Centre (circle).");
+      prm.declare_entry("Radius", "0", Patterns::Double(0), "Radius (circle).");
+      prm.declare_entry("Vertices", "", Patterns::Anything(),
+                        "Polygon vertices 'x0,y0; x1,y1; ...' (counter-clockwise or clockwise).");
+      prm.declare_entry("Trapezoid", "0, 0, 1, 1, 90, 90",
+                        Patterns::List(Patterns::Double(), 6, 6),
+                        "x_left, y_base, base length, thickness, left and right "
+                        "end-face angles to the base [degrees] (trapezoid).");
+      prm.declare_entry("Points per cell", "2", Patterns::Integer(1, 8),
+                        "Material points per cell and direction.");
+      prm.declare_entry("Initial velocity", "0; 0", Patterns::Anything(),
+                        "vx; vy as functions of x, y (deal.II FunctionParser, "
+                        "constants pi and e).");
+      prm.declare_entry("Initial stress", "0, 0, 0, 0",
+                        Patterns::List(Patterns::Double(), 4, 4),
+                        "sxx, syy, sxy, szz [Pa], tension positive "
+                        "(geostatic stress replaces it where enabled).");
+      prm.leave_subsection();
+    }
+
+    void declare_output(ParameterHandler &prm)
+    {
+      prm.enter_subsection("Output");
+      prm.declare_entry("Directory", "", Patterns::Anything(),
+                        "Output folder (empty = output/<Scene name>; -o overrides).");
+      prm.declare_entry("Series interval", "0", Patterns::Double(0),
+                        "Simulated time between series.csv rows (0 = End time/200).");
+      prm.declare_entry("Snapshot interval", "0", Patterns::Double(0),
+                        "Simulated time between VTU snapshots (0 = none).");
+      prm.declare_entry("Write grid", "false", Patterns::Bool(),
+                        "Write the background grid (nodal mass, velocity) with each snapshot.");
+      prm.declare_entry("Write final points", "false", Patterns::Bool(),
+                        "Write points_final.csv at the end.");
+      prm.declare_entry("Progress interval", "2", Patterns::Double(0),
+                        "Wall seconds between progress lines (0 = silent).");
+      prm.leave_subsection();
+    }
+
+    void declare_all(ParameterHandler &              prm,
+                     const std::vector<std::string> &materials,
+                     const std::vector<std::string> &bodies)
+    {
+      prm.declare_entry("Scene name", "scene", Patterns::Anything(),
+                        "Name used in the summary and the default output folder.");
+      prm.declare_entry("Solver", "MPM", Patterns::Selection("MPM|FE|both"),
+                        "Which solver runs the scene.");
+      declare_grid(prm);
+      declare_time(prm);
+      declare_mpm(prm);
+      declare_loads(prm);
+      prm.enter_subsection("Materials");
+      prm.declare_entry("Names", "", Patterns::List(Patterns::Anything()),
+                        "Material names; each has a subsection of its own.");
+      for (const auto &m : materials)
+        declare_material(prm, m);
+      prm.leave_subsection();
+      prm.enter_subsection("Bodies");
+      prm.declare_entry("Names", "", Patterns::List(Patterns::Anything()),
+                        "Body names; each has a subsection of its own.");
+      for (const auto &b : bodies)
+        declare_body(prm, b);
+      prm.leave_subsection();
+      declare_output(prm);
+    }
+
+    // ---------------------------------------------------------------- helpers
+    struct Context
+    {
+      std::string file;
+      [[noreturn]] void fail(const std::string &entry, const std::string &what) const
+      {
+        throw InputError("error in " + file + ", entry '" + entry + "': " + what);
+      }
+    };
+
+    std::vector<double> doubles(const std::string &s)
+    {
+      std::vector<double> v;
+      for (const auto &t : dealii::Utilities::split_string_list(s, ','))
+        v.push_back(dealii::Utilities::string_to_double(t));
+      return v;
+    }
+
+    std::vector<std::string> names(const std::string &s)
+    {
+      return dealii::Utilities::split_string_list(s, ',');
+    }
+
+    void apply_override(ParameterHandler &prm, const std::string &o)
+    {
+      const auto eq = o.find('=');
+      if (eq == std::string::npos)
+        throw InputError("error in command-line override '" + o +
+                         "': expected \"Section/Entry=value\"");
+      const auto path  = dealii::Utilities::split_string_list(o.substr(0, eq), '/');
+      const auto value = dealii::Utilities::trim(o.substr(eq + 1));
+      if (path.empty())
+        throw InputError("error in command-line override '" + o + "': empty entry name");
+      for (unsigned i = 0; i + 1 < path.size(); ++i)
+        prm.enter_subsection(path[i]);
+      try
+        {
+          prm.set(path.back(), value);
+        }
+      catch (const std::exception &e)
+        {
+          for (unsigned i = 0; i + 1 < path.size(); ++i)
+            prm.leave_subsection();
+          throw InputError("error in command-line override '" + o +
+                           "': " + user_part(e));
+        }
+      for (unsigned i = 0; i + 1 < path.size(); ++i)
+        prm.leave_subsection();
+    }
+
+    std::pair<std::vector<std::string>, std::vector<std::string>>
+    section_names(const std::string &file, const std::vector<std::string> &overrides)
+    {
+      ParameterHandler prm;
+      declare_all(prm, {}, {});
+      try
+        {
+          prm.parse_input(file, "", /*skip_undefined=*/true);
+        }
+      catch (const std::exception &e)
+        {
+          throw InputError("error in " + file + ": " + user_part(e));
+        }
+      for (const auto &o : overrides)
+        if (o.rfind("Materials/Names=", 0) == 0 || o.rfind("Bodies/Names=", 0) == 0)
+          apply_override(prm, o);
+      prm.enter_subsection("Materials");
+      auto m = names(prm.get("Names"));
+      prm.leave_subsection();
+      prm.enter_subsection("Bodies");
+      auto b = names(prm.get("Names"));
+      prm.leave_subsection();
+      return {m, b};
+    }
+
+    BoundaryType boundary_type(const std::string &s)
+    {
+      if (s == "fixed")
+        return BoundaryType::fixed;
+      if (s == "free")
+        return BoundaryType::free;
+      return BoundaryType::slip;
+    }
+
+    Face face(const std::string &s)
+    {
+      if (s == "left")
+        return Face::left;
+      if (s == "right")
+        return Face::right;
+      if (s == "bottom")
+        return Face::bottom;
+      return Face::top;
+    }
+
+    double polygon_area(const std::vector<std::array<double, 2>> &p)
+    {
+      double a = 0;
+      for (unsigned i = 0; i < p.size(); ++i)
+        {
+          const auto &q = p[i], &r = p[(i + 1) % p.size()];
+          a += q[0] * r[1] - r[0] * q[1];
+        }
+      return 0.5 * a;
+    }
+
+    // ------------------------------------------------------------------ parse
+    Scene parse(ParameterHandler &prm, const Context &ctx,
+                const std::vector<std::string> &material_names,
+                const std::vector<std::string> &body_names)
+    {
+      Scene scene;
+      scene.parameter_file = ctx.file;
+      scene.name           = prm.get("Scene name");
+      scene.solver         = prm.get("Solver");
+      if (scene.solver != "MPM")
+        ctx.fail("Solver", "the FE solver is not available yet; expected MPM");
+
+      prm.enter_subsection("Grid");
+      {
+        const auto o = doubles(prm.get("Origin"));
+        scene.grid.origin = {{o[0], o[1]}};
+        const auto n = doubles(prm.get("Number of cells"));
+        scene.grid.n_cells   = {{unsigned(n[0]), unsigned(n[1])}};
+        scene.grid.cell_size = prm.get_double("Cell size");
+        if (!(scene.grid.cell_size > 0))
+          ctx.fail("Grid/Cell size", "expected a positive length");
+        if (double(n[0]) * n[1] > 4e8)
+          ctx.fail("Grid/Number of cells", "more than 4e8 cells");
+        scene.grid.boundary = {{boundary_type(prm.get("Left boundary")),
+                                boundary_type(prm.get("Right boundary")),
+                                boundary_type(prm.get("Bottom boundary")),
+                                boundary_type(prm.get("Top boundary"))}};
+      }
+      prm.leave_subsection();
+
+      prm.enter_subsection("Time");
+      scene.time.end_time        = prm.get_double("End time");
+      scene.time.cfl             = prm.get_double("CFL number");
+      scene.time.max_steps       = prm.get_integer("Maximum steps");
+      scene.time.fixed_time_step = prm.get_double("Fixed time step");
+      if (!(scene.time.end_time > 0))
+        ctx.fail("Time/End time", "expected a positive time");
+      if (!(scene.time.cfl > 0) && scene.time.fixed_time_step == 0)
+        ctx.fail("Time/CFL number", "expected a value in (0, 1]");
+      prm.leave_subsection();
+
+      prm.enter_subsection("MPM");
+      scene.mpm.shape_functions = prm.get("Shape functions") == "linear" ?
+                                    ShapeFunctionType::linear :
+                                    ShapeFunctionType::gimp;
+      scene.mpm.flip_fraction      = prm.get_double("FLIP fraction");
+      scene.mpm.musl               = prm.get("Update scheme") == "MUSL";
+      scene.mpm.density_scaling    = prm.get_double("Density scaling factor");
+      scene.mpm.reference_velocity = prm.get_double("Reference velocity");
+      scene.mpm.sort_interval      = prm.get_integer("Sort interval");
+      scene.mpm.threads            = prm.get_integer("Threads");
+      prm.leave_subsection();
+
+      // Materials
+      std::map<std::string, unsigned> material_index;
+      prm.enter_subsection("Materials");
+      if (material_names.empty())
+        ctx.fail("Materials/Names", "no material is named; expected a list of names");
+      for (const auto &name : material_names)
+        {
+          if (material_index.count(name))
+            ctx.fail("Materials/Names", "material '" + name + "' is named twice");
+          material_index[name] = scene.materials.size();
+          const std::string where = "Materials/" + name + "/";
+          prm.enter_subsection(name);
+          MaterialSpec m;
+          m.name = name;
+          m.type = prm.get("Type") == "von Mises" ? MaterialType::von_mises :
+                                                    MaterialType::elastic;
+          m.density       = prm.get_double("Density");
+          m.poisson_ratio = prm.get_double("Poisson's ratio");
+          const double E  = prm.get_double("Young's modulus");
+          const double G  = prm.get_double("Shear modulus");
+          if (!(m.density > 0))
+            ctx.fail(where + "Density", "expected a positive density");
+          if ((E > 0) == (G > 0))
+            ctx.fail(where + "Young's modulus",
+                     "give exactly one of 'Young's modulus' and 'Shear modulus' (> 0)");
+          if (m.poisson_ratio >= 0.5)
+            ctx.fail(where + "Poisson's ratio", "expected a value below 0.5");
+          m.shear_modulus  = G > 0 ? G : E / (2. * (1. + m.poisson_ratio));
+          m.shear_strength = prm.get_double("Undrained shear strength");
+          if (m.type == MaterialType::von_mises && !(m.shear_strength > 0))
+            ctx.fail(where + "Undrained shear strength",
+                     "a von Mises material needs a positive s_u");
+          scene.materials.push_back(m);
+          prm.leave_subsection();
+        }
+      prm.leave_subsection();
+
+      // Bodies
+      const double gx0 = scene.grid.origin[0], gy0 = scene.grid.origin[1];
+      const double gx1 = scene.grid.x_max(), gy1 = scene.grid.y_max();
+      std::map<std::string, unsigned> body_index;
+      prm.enter_subsection("Bodies");
+      if (body_names.empty())
+        ctx.fail("Bodies/Names", "no body is named; expected a list of names");
+      for (const auto &name : body_names)
+        {
+          if (body_index.count(name))
+            ctx.fail("Bodies/Names", "body '" + name + "' is named twice");
+          body_index[name]        = scene.bodies.size();
+          const std::string where = "Bodies/" + name + "/";
+          prm.enter_subsection(name);
+          BodySpec b;
+          b.name     = name;
+          b.material = prm.get("Material");
+          if (!material_index.count(b.material))
+            ctx.fail(where + "Material",
+                     "unknown material '" + b.material +
+                       "'; expected one of Materials/Names");
+          b.material_index  = material_index[b.material];
+          b.shape           = prm.get("Shape");
+          b.points_per_cell = prm.get_integer("Points per cell");
+          if (b.shape == "rectangle")
+            {
+              const auto r = doubles(prm.get("Rectangle"));
+              if (!(r[2] > r[0] && r[3] > r[1]))
+                ctx.fail(where + "Rectangle",
+                         "zero or negative size; expected x0 < x1 and y0 < y1");
+              b.outline = {{{r[0], r[1]}}, {{r[2], r[1]}}, {{r[2], r[3]}}, {{r[0], r[3]}}};
+            }
+          else if (b.shape == "circle")
+            {
+              const auto c = doubles(prm.get("Center"));
+              b.center     = {{c[0], c[1]}};
+              b.radius     = prm.get_double("Radius");
+              if (!(b.radius > 0))
+                ctx.fail(where + "Radius", "zero size; expected a positive radius");
+            }
+          else if (b.shape == "trapezoid")
+            {
+              const auto t = doubles(prm.get("Trapezoid"));
+              const double pi = 3.14159265358979323846;
+              const double xl = t[0], yb = t[1], L = t[2], H = t[3];
+              if (!(L > 0 && H > 0))
+                ctx.fail(where + "Trapezoid",
+                         "zero size; expected a positive base length and thickness");
+              if (!(t[4] > 0 && t[4] <= 90 && t[5] > 0 && t[5] <= 90))
+                ctx.fail(where + "Trapezoid", "end-face angles must be in (0, 90] degrees");
+              const double dl = H / std::tan(t[4] * pi / 180.);
+              const double dr = H / std::tan(t[5] * pi / 180.);
+              if (!(dl + dr < L))
+                ctx.fail(where + "Trapezoid", "the end faces cross: the top would have "
+                                               "negative length");
+              b.outline = {{{xl, yb}}, {{xl + L, yb}}, {{xl + L - dr, yb + H}}, {{xl + dl, yb + H}}};
+            }
+          else // polygon
+            {
+              const auto pts = dealii::Utilities::split_string_list(prm.get("Vertices"), ';');
+              for (const auto &p : pts)
+                {
+                  std::vector<double> xy;
+                  try
+                    {
+                      xy = doubles(p);
+                    }
+                  catch (...)
+                    {
+                      xy.clear();
+                    }
+                  if (xy.size() != 2)
+                    ctx.fail(where + "Vertices",
+                             "could not read '" + p + "'; expected 'x0,y0; x1,y1; ...'");
+                  b.outline.push_back({{xy[0], xy[1]}});
+                }
+              if (b.outline.size() < 3)
+                ctx.fail(where + "Vertices", "a polygon needs at least 3 vertices");
+              if (std::abs(polygon_area(b.outline)) <= 0)
+                ctx.fail(where + "Vertices", "the polygon has zero area");
+            }
+          const auto bb  = b.bounding_box();
+          const double eps = 1e-9 * scene.grid.cell_size;
+          if (bb[0] < gx0 - eps || bb[1] < gy0 - eps || bb[2] > gx1 + eps || bb[3] > gy1 + eps)
+            {
+              std::ostringstream s;
+              s << "the body [" << bb[0] << ", " << bb[2] << "] x [" << bb[1] << ", " << bb[3]
+                << "] lies (partly) outside the grid [" << gx0 << ", " << gx1 << "] x ["
+                << gy0 << ", " << gy1 << "]; expected a body inside the grid";
+              ctx.fail(where + b.shape, s.str());
+            }
+          const auto v = dealii::Utilities::split_string_list(prm.get("Initial velocity"), ';');
+          if (v.size() != 2)
+            ctx.fail(where + "Initial velocity", "expected two expressions 'vx; vy'");
+          try
+            {
+              dealii::FunctionParser<2> f(2);
+              f.initialize("x,y", v[0] + ";" + v[1], {{"pi", 3.14159265358979323846}});
+              dealii::Point<2> p(bb[0], bb[1]);
+              (void)f.value(p, 0);
+            }
+          catch (const std::exception &e)
+            {
+              ctx.fail(where + "Initial velocity",
+                       "cannot parse '" + prm.get("Initial velocity") +
+                         "': expected two FunctionParser expressions in x, y (" +
+                         user_part(e) + ")");
+            }
+          b.initial_velocity = {{v[0], v[1]}};
+          const auto s       = doubles(prm.get("Initial stress"));
+          b.initial_stress   = {{s[0], s[1], s[2], s[3]}};
+          scene.bodies.push_back(b);
+          prm.leave_subsection();
+        }
+      prm.leave_subsection();
+
+      prm.enter_subsection("Loads");
+      {
+        const auto g  = doubles(prm.get("Gravity"));
+        scene.gravity = {{g[0], g[1]}};
+        prm.enter_subsection("Geostatic");
+        scene.geostatic.enabled       = prm.get_bool("Enabled");
+        scene.geostatic.bodies        = names(prm.get("Bodies"));
+        scene.geostatic.unit_weight   = prm.get_double("Unit weight");
+        scene.geostatic.k0            = prm.get_double("K0");
+        scene.geostatic.surface_level = prm.get_double("Surface level");
+        for (const auto &b : scene.geostatic.bodies)
+          if (!body_index.count(b))
+            ctx.fail("Loads/Geostatic/Bodies", "unknown body '" + b + "'");
+        prm.leave_subsection();
+        prm.enter_subsection("Surcharge");
+        const std::string body = prm.get("Body");
+        if (!body.empty())
+          {
+            if (!body_index.count(body))
+              ctx.fail("Loads/Surcharge/Body", "unknown body '" + body + "'");
+            scene.surcharge.body = body_index[body];
+          }
+        scene.surcharge.face     = face(prm.get("Face"));
+        scene.surcharge.pressure = prm.get_double("Pressure");
+        prm.leave_subsection();
+      }
+      prm.leave_subsection();
+
+      prm.enter_subsection("Output");
+      scene.output.directory          = prm.get("Directory");
+      scene.output.series_interval    = prm.get_double("Series interval");
+      scene.output.snapshot_interval  = prm.get_double("Snapshot interval");
+      scene.output.write_grid         = prm.get_bool("Write grid");
+      scene.output.write_final_points = prm.get_bool("Write final points");
+      scene.output.progress_interval  = prm.get_double("Progress interval");
+      prm.leave_subsection();
+      if (scene.output.directory.empty())
+        scene.output.directory = "output/" + scene.name;
+      if (scene.output.series_interval == 0)
+        scene.output.series_interval = scene.time.end_time / 200.;
+
+      std::ostringstream used;
+      prm.print_parameters(used, ParameterHandler::PRM);
+      scene.used_parameters = used.str();
+      return scene;
+    }
+  } // namespace
+
+  // ------------------------------------------------------------------ public
+  Scene read_scene(const std::string &file, const std::vector<std::string> &overrides)
+  {
+    {
+      std::ifstream in(file);
+      if (!in)
+        throw InputError("cannot open parameter file '" + file +
+                         "'; expected a readable .prm file");
+    }
+    const auto [material_names, body_names] = section_names(file, overrides);
+    ParameterHandler prm;
+    declare_all(prm, material_names, body_names);
+    try
+      {
+        prm.parse_input(file, "", /*skip_undefined=*/false);
+      }
+    catch (const std::exception &e)
+      {
+        throw InputError("error in " + file + ": " + user_part(e));
+      }
+    for (const auto &o : overrides)
+      apply_override(prm, o);
+    const Context ctx{file};
+    try
+      {
+        return parse(prm, ctx, material_names, body_names);
+      }
+    catch (const InputError &)
+      {
+        throw;
+      }
+    catch (const std::exception &e)
+      {
+        throw InputError("error in " + file + ": " + user_part(e));
+      }
+  }
+
+  void print_parameters(std::ostream &out, const std::string &file,
+                        const std::vector<std::string> &overrides)
+  {
+    ParameterHandler prm;
+    if (file.empty())
+      {
+        declare_all(prm, {"material"}, {"body"});
+        prm.enter_subsection("Materials");
+        prm.set("Names", "material");
+        prm.leave_subsection();
+        prm.enter_subsection("Bodies");
+        prm.set("Names", "body");
+        prm.leave_subsection();
+      }
+    else
+      {
+        const auto [m, b] = section_names(file, overrides);
+        declare_all(prm, m, b);
+        try
+          {
+            prm.parse_input(file, "", false);
+          }
+        catch (const std::exception &e)
+          {
+            throw InputError("error in " + file + ": " + user_part(e));
+          }
+        for (const auto &o : overrides)
+          apply_override(prm, o);
+      }
+    prm.print_parameters(out, ParameterHandler::PRM);
+  }
+} // namespace geompm

@@ -1,0 +1,103 @@
+// geompm: large-deformation offshore geotechnics by MPM (and, later, RITSS FE).
+//   geompm FILE.prm [-s "Section/Entry=value"]... [-o DIR]
+//   geompm --print-parameters [FILE]
+//   geompm --help
+
+#include <geompm/base/scene_reader.h>
+#include <geompm/mpm/mpm_solver.h>
+
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace
+{
+  void usage(std::ostream &out)
+  {
+    out << "geompm - explicit MPM (USL, GIMP) for large-deformation offshore geotechnics\n\n"
+           "usage:\n"
+           "  geompm FILE.prm [options]        run the scene of a parameter file\n"
+           "  geompm --print-parameters [FILE] write every parameter with its default and\n"
+           "                                   documentation (with FILE: its values)\n"
+           "  geompm --help                    this text\n\n"
+           "options:\n"
+           "  -s \"Section/Sub/Entry=value\"     override an entry (repeatable), e.g.\n"
+           "                                   -s \"Grid/Cell size=0.01\" -s \"MPM/Threads=1\"\n"
+           "  -o DIR                           output directory (default Output/Directory,\n"
+           "                                   or output/<Scene name>)\n\n"
+           "outputs: summary.json, series.csv, parameters.prm, and when asked for,\n"
+           "points_*.vtu / grid_*.vtu with points.pvd / grid.pvd, points_final.csv.\n"
+           "exit status: 0 completed, 1 usage, 2 input error, 3 unstable run.\n";
+  }
+} // namespace
+
+int main(int argc, char **argv)
+{
+  std::vector<std::string> args(argv + 1, argv + argc);
+  std::string              file, output_dir;
+  std::vector<std::string> overrides;
+  bool                     print = false;
+  for (std::size_t i = 0; i < args.size(); ++i)
+    {
+      const std::string &a = args[i];
+      if (a == "-h" || a == "--help")
+        {
+          usage(std::cout);
+          return 0;
+        }
+      else if (a == "--print-parameters")
+        print = true;
+      else if (a == "-s" || a == "-o")
+        {
+          if (i + 1 >= args.size())
+            {
+              std::cerr << "geompm: option " << a << " needs a value\n";
+              usage(std::cerr);
+              return 1;
+            }
+          (a == "-s" ? overrides.push_back(args[++i]) : void(output_dir = args[++i]));
+        }
+      else if (!a.empty() && a[0] == '-')
+        {
+          std::cerr << "geompm: unknown option '" << a << "'\n";
+          usage(std::cerr);
+          return 1;
+        }
+      else if (file.empty())
+        file = a;
+      else
+        {
+          std::cerr << "geompm: more than one parameter file given ('" << file << "', '" << a
+                    << "')\n";
+          return 1;
+        }
+    }
+  try
+    {
+      if (print)
+        {
+          geompm::print_parameters(std::cout, file, overrides);
+          return 0;
+        }
+      if (file.empty())
+        {
+          usage(std::cerr);
+          return 1;
+        }
+      if (!output_dir.empty())
+        overrides.push_back("Output/Directory=" + output_dir);
+      const geompm::Scene scene = geompm::read_scene(file, overrides);
+      geompm::MpmSolver   solver(scene);
+      return solver.run();
+    }
+  catch (const geompm::InputError &e)
+    {
+      std::cerr << "geompm: " << e.what() << std::endl;
+      return 2;
+    }
+  catch (const std::exception &e)
+    {
+      std::cerr << "geompm: error: " << e.what() << std::endl;
+      return 4;
+    }
+}

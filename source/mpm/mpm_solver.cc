@@ -1,0 +1,964 @@
+#include <geompm/base/scene_reader.h>
+#include <geompm/geometry/seeding.h>
+#include <geompm/io/output.h>
+#include <geompm/mpm/background_grid.h>
+#include <geompm/mpm/mpm_solver.h>
+#include <geompm/mpm/shape_functions.h>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace geompm
+{
+  struct MpmSolver::Threads
+  {
+    explicit Threads(unsigned n)
+      : arena(static_cast<int>(n))
+    {}
+    tbb::task_arena arena;
+  };
+
+  struct MpmSolver::Output
+  {
+    std::string  dir;
+    SeriesWriter series;
+    PvdIndex     points_pvd, grid_pvd;
+    double       next_series = 0, next_snapshot = 0;
+    unsigned     snapshot_count = 0;
+    double       last_series_time = -1, last_snapshot_time = -1;
+  };
+
+  namespace
+  {
+    /// Per-chunk results of grid_to_points.
+    struct ChunkStats
+    {
+      double max_signal = 0, plastic = 0, gravity = 0, external = 0;
+      bool   bad = false, lost = false, wall = false;
+    };
+
+    /// Run fn(k, begin, end) over n_chunks equal ranges of [0, n).
+    template <typename F>
+    void for_each_chunk(tbb::task_arena &arena, unsigned n_chunks, std::size_t n, F &&fn)
+    {
+      auto body = [&](unsigned k) { fn(k, n * k / n_chunks, n * (k + 1) / n_chunks); };
+      if (n_chunks == 1)
+        body(0);
+      else
+        arena.execute([&] {
+          tbb::parallel_for(0u, n_chunks, [&](unsigned k) { body(k); });
+        });
+    }
+  } // namespace
+
+  MpmSolver::MpmSolver(const Scene &scene)
+    : scene_(scene)
+    , materials_(scene.materials)
+  {
+    n_threads_ = scene.mpm.threads > 0 ? scene.mpm.threads :
+                                         std::max(1u, std::thread::hardware_concurrency());
+    threads_ = std::make_unique<Threads>(n_threads_);
+  }
+
+  MpmSolver::~MpmSolver() = default;
+
+  void MpmSolver::initialise()
+  {
+    const auto &g = scene_.grid;
+    grid_         = std::make_unique<BackgroundGrid>(g);
+    nx_           = g.n_cells[0];
+    ny_           = g.n_cells[1];
+    row_          = nx_ + 3;
+    nodes_per_field_ = row_ * (ny_ + 3);
+    n_fields_        = materials_.size();
+    inv_h_           = 1. / g.cell_size;
+    nodes_.assign(std::size_t(nodes_per_field_) * n_fields_ * node_stride, 0.);
+    thread_nodes_.resize(n_threads_);
+    for (unsigned k = 1; k < n_threads_; ++k)
+      thread_nodes_[k].assign(nodes_.size(), 0.);
+    chunk_range_.assign(n_threads_, {0, 0});
+
+    for (unsigned m = 0; m < materials_.size(); ++m)
+      {
+        const auto &s = materials_.spec(m);
+        wave_speed_.push_back(
+          std::sqrt(s.p_wave_modulus() / (s.density * scene_.mpm.density_scaling)));
+        kind_.push_back(s.type);
+      }
+
+    const bool history = materials_.any_history();
+    const bool force   = scene_.surcharge.body >= 0 && scene_.surcharge.pressure > 0;
+    const double h     = g.cell_size;
+    std::set<std::string> geostatic_bodies(scene_.geostatic.bodies.begin(),
+                                           scene_.geostatic.bodies.end());
+    double min_mass = std::numeric_limits<double>::max();
+    for (unsigned b = 0; b < scene_.bodies.size(); ++b)
+      {
+        const auto &body = scene_.bodies[b];
+        const auto &mat  = materials_.spec(body.material_index);
+        const double spacing = h / body.points_per_cell;
+        lp_of_body_.push_back(0.5 / body.points_per_cell);
+        const double V = spacing * spacing;
+        const double m = mat.density * scene_.mpm.density_scaling * V;
+        min_mass       = std::min(min_mass, m);
+        const bool geostatic =
+          scene_.geostatic.enabled &&
+          (geostatic_bodies.empty() || geostatic_bodies.count(body.name));
+        for (const auto &sp : seed_body(body, g, scene_.parameter_file))
+          {
+            points_.push_back(sp.x, sp.y, m, V, body.material_index, b, history, force);
+            const std::size_t i = points_.size() - 1;
+            points_.vx[i] = sp.vx;
+            points_.vy[i] = sp.vy;
+            if (geostatic)
+              {
+                const double depth = std::max(0., scene_.geostatic.surface_level - sp.y);
+                const double sv    = -scene_.geostatic.unit_weight * depth;
+                points_.syy[i]     = sv;
+                points_.sxx[i] = points_.szz[i] = scene_.geostatic.k0 * sv;
+              }
+            else
+              {
+                points_.sxx[i] = body.initial_stress[0];
+                points_.syy[i] = body.initial_stress[1];
+                points_.sxy[i] = body.initial_stress[2];
+                points_.szz[i] = body.initial_stress[3];
+              }
+          }
+      }
+    tiny_mass_ = 1e-12 * min_mass;
+
+    if (force) // surcharge on the outermost point of each column/row
+      {
+        const auto &sc      = scene_.surcharge;
+        const auto &body    = scene_.bodies[sc.body];
+        const double spacing = h / body.points_per_cell;
+        const bool   vertical = sc.face == Face::top || sc.face == Face::bottom;
+        const bool   max_side = sc.face == Face::top || sc.face == Face::right;
+        std::map<long, std::size_t> outer;
+        for (std::size_t i = 0; i < points_.size(); ++i)
+          {
+            if (points_.body[i] != unsigned(sc.body))
+              continue;
+            const double along  = vertical ? points_.x[i] : points_.y[i];
+            const double across = vertical ? points_.y[i] : points_.x[i];
+            const long   key    = std::lround(along / spacing);
+            auto         it     = outer.find(key);
+            if (it == outer.end())
+              outer[key] = i;
+            else
+              {
+                const double other = vertical ? points_.y[it->second] : points_.x[it->second];
+                if (max_side ? across > other : across < other)
+                  it->second = i;
+              }
+          }
+        const double f = sc.pressure * spacing * (max_side ? -1. : 1.);
+        for (const auto &[key, i] : outer)
+          (vertical ? points_.fy : points_.fx)[i] = f;
+      }
+
+    initial_mass_.assign(scene_.bodies.size(), 0.);
+    for (std::size_t i = 0; i < points_.size(); ++i)
+      initial_mass_[points_.body[i]] += points_.mass[i];
+
+    max_signal_speed_ = 0;
+    for (std::size_t i = 0; i < points_.size(); ++i)
+      max_signal_speed_ =
+        std::max(max_signal_speed_, wave_speed_[points_.material[i]] +
+                                      std::hypot(points_.vx[i], points_.vy[i]));
+    sort_points();
+    const auto t0   = totals();
+    initial_energy_ = t0.kinetic + t0.elastic;
+  }
+
+  double MpmSolver::stable_time_step() const
+  {
+    return scene_.time.cfl * scene_.grid.cell_size / max_signal_speed_;
+  }
+
+  void MpmSolver::sort_points()
+  {
+    const std::size_t n      = points_.size();
+    const double      x0     = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    const unsigned    ncells = nx_ * ny_;
+    counts_.assign(ncells + 1, 0);
+    const auto &bc = scene_.grid.boundary;
+    const double xmax = scene_.grid.x_max(), ymax = scene_.grid.y_max();
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        const double x = points_.x[i], y = points_.y[i];
+        // points past a free boundary leave the domain (SPEC 1, step 4)
+        const bool gone = (x < x0 && bc[0] == BoundaryType::free) ||
+                          (x > xmax && bc[1] == BoundaryType::free) ||
+                          (y < y0 && bc[2] == BoundaryType::free) ||
+                          (y > ymax && bc[3] == BoundaryType::free);
+        if (gone)
+          {
+            points_.cell[i] = ncells; // sentinel: dropped
+            continue;
+          }
+        const int ix = std::clamp(static_cast<int>(std::floor((x - x0) * inv_h_)), 0, int(nx_) - 1);
+        const int iy = std::clamp(static_cast<int>(std::floor((y - y0) * inv_h_)), 0, int(ny_) - 1);
+        points_.cell[i] = iy * nx_ + ix;
+        ++counts_[points_.cell[i] + 1];
+      }
+    for (unsigned c = 0; c < ncells; ++c)
+      counts_[c + 1] += counts_[c];
+    order_.resize(counts_[ncells]);
+    for (std::size_t i = 0; i < n; ++i)
+      if (points_.cell[i] < ncells)
+        order_[counts_[points_.cell[i]]++] = static_cast<std::uint32_t>(i);
+    points_.permute(order_, scratch_);
+    points_lost_ = false;
+  }
+
+  // ------------------------------------------------------------------ step
+  template <class Shape>
+  void MpmSolver::points_to_grid()
+  {
+    // clear what the last step touched
+    std::fill(nodes_.begin() + node_stride * active_lo_,
+              nodes_.begin() + node_stride * (active_hi_ + 1), 0.);
+    const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    const double gx = scene_.gravity[0], gy = scene_.gravity[1];
+    const double inv_scale = 1. / scene_.mpm.density_scaling;
+    const auto & P         = points_;
+    const double *pfx = P.fx.empty() ? nullptr : P.fx.data();
+    const double *pfy = P.fy.empty() ? nullptr : P.fy.data();
+    constexpr int S   = Shape::stencil;
+
+    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+      double *    G  = k == 0 ? nodes_.data() : thread_nodes_[k].data();
+      std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
+      double      Sx[S], dSx[S], Sy[S], dSy[S];
+      for (std::size_t p = b; p < e; ++p)
+        {
+          const double lp = lp_of_body_[P.body[p]];
+          const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, lp, Sx, dSx);
+          const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, lp, Sy, dSy);
+          const std::size_t base = std::size_t(P.material[p]) * nodes_per_field_ +
+                                   std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
+          const double m = P.mass[p], mvx = m * P.vx[p], mvy = m * P.vy[p];
+          const double mt  = m * inv_scale;
+          const double fex = mt * gx + (pfx ? pfx[p] : 0.);
+          const double fey = mt * gy + (pfy ? pfy[p] : 0.);
+          const double V = P.volume[p] * inv_h_;
+          const double sxx = V * P.sxx[p], syy = V * P.syy[p], sxy = V * P.sxy[p];
+          for (int j = 0; j < S; ++j)
+            {
+              double *row = G + node_stride * (base + std::size_t(j) * row_);
+              for (int i = 0; i < S; ++i)
+                {
+                  const double w = Sx[i] * Sy[j];
+                  const double dx = dSx[i] * Sy[j], dy = Sx[i] * dSy[j];
+                  double *n = row + node_stride * i;
+                  n[0] += w * m;
+                  n[1] += w * mvx;
+                  n[2] += w * mvy;
+                  n[3] += w * fex - (sxx * dx + sxy * dy);
+                  n[4] += w * fey - (sxy * dx + syy * dy);
+                }
+            }
+          lo = std::min(lo, base);
+          hi = std::max(hi, base + std::size_t(S - 1) * row_ + S - 1);
+        }
+      chunk_range_[k] = {lo, hi};
+    });
+
+    active_lo_ = std::numeric_limits<std::size_t>::max();
+    active_hi_ = 0;
+    for (unsigned k = 0; k < n_threads_; ++k)
+      {
+        const auto [lo, hi] = chunk_range_[k];
+        if (lo > hi)
+          continue;
+        active_lo_ = std::min(active_lo_, lo);
+        active_hi_ = std::max(active_hi_, hi);
+        if (k == 0)
+          continue;
+        double *src = thread_nodes_[k].data();
+        for (std::size_t i = node_stride * lo; i < node_stride * (hi + 1); ++i)
+          {
+            nodes_[i] += src[i];
+            src[i] = 0.;
+          }
+      }
+    if (active_lo_ > active_hi_)
+      active_lo_ = active_hi_ = 0;
+  }
+
+  void MpmSolver::integrate_grid(const double dt)
+  {
+    // v* = (p + dt f) / m; keep v = p / m beside it for the FLIP increment
+    for (std::size_t i = active_lo_; i <= active_hi_; ++i)
+      {
+        double *n = &nodes_[node_stride * i];
+        if (n[0] <= tiny_mass_)
+          {
+            n[0] = n[1] = n[2] = n[3] = n[4] = 0.;
+            continue;
+          }
+        const double inv_m = 1. / n[0];
+        const double vox = n[1] * inv_m, voy = n[2] * inv_m;
+        n[1] = vox + dt * n[3] * inv_m;
+        n[2] = voy + dt * n[4] * inv_m;
+        n[3] = vox;
+        n[4] = voy;
+      }
+  }
+
+  void MpmSolver::contact_between_fields(const unsigned slot)
+  {
+    // Nodes where more than one material has mass. Until Geo-contact is in
+    // place the materials move together there (centre-of-mass velocity,
+    // the single-field MPM limit).
+    for (std::size_t node = 0; node < nodes_per_field_; ++node)
+      {
+        unsigned present = 0;
+        double   m = 0, px = 0, py = 0;
+        for (unsigned f = 0; f < n_fields_; ++f)
+          {
+            const double *n = &nodes_[node_stride * (std::size_t(f) * nodes_per_field_ + node)];
+            if (n[0] > 0)
+              {
+                ++present;
+                m += n[0];
+                px += n[0] * n[slot];
+                py += n[0] * n[slot + 1];
+              }
+          }
+        if (present < 2)
+          continue;
+        contact_nodes_ += slot == 1;
+        for (unsigned f = 0; f < n_fields_; ++f)
+          {
+            double *n = &nodes_[node_stride * (std::size_t(f) * nodes_per_field_ + node)];
+            if (n[0] > 0)
+              {
+                n[slot]     = px / m;
+                n[slot + 1] = py / m;
+              }
+          }
+      }
+  }
+
+  void MpmSolver::apply_boundary_conditions(const unsigned slot)
+  {
+    const auto &bc = scene_.grid.boundary;
+    // padded columns/rows: 0 = ghost, 1 = boundary line at the low side;
+    // nx_+1 = boundary line, nx_+2 = ghost at the high side.
+    auto constrain = [&](std::size_t node, BoundaryType type, unsigned normal) {
+      for (unsigned f = 0; f < n_fields_; ++f)
+        {
+          double *n = &nodes_[node_stride * (std::size_t(f) * nodes_per_field_ + node)];
+          if (type == BoundaryType::fixed)
+            n[slot] = n[slot + 1] = 0.;
+          else
+            n[slot + normal] = 0.;
+
+        }
+    };
+    for (unsigned side = 0; side < 2; ++side)
+      {
+        const BoundaryType tx = bc[side], ty = bc[2 + side];
+        if (tx != BoundaryType::free)
+          for (unsigned j = 0; j < ny_ + 3; ++j)
+            for (unsigned c : {side == 0 ? 0u : nx_ + 1, side == 0 ? 1u : nx_ + 2})
+              constrain(std::size_t(j) * row_ + c, tx, 0);
+        if (ty != BoundaryType::free)
+          for (unsigned r : {side == 0 ? 0u : ny_ + 1, side == 0 ? 1u : ny_ + 2})
+            for (unsigned i = 0; i < row_; ++i)
+              constrain(std::size_t(r) * row_ + i, ty, 1);
+      }
+  }
+
+  void MpmSolver::finish_grid_update()
+  {
+    // slots 3, 4: v (old) -> dv = v** - v (the FLIP increment a dt)
+    for (std::size_t i = active_lo_; i <= active_hi_; ++i)
+      {
+        double *n = &nodes_[node_stride * i];
+        n[3]      = n[1] - n[3];
+        n[4]      = n[2] - n[4];
+      }
+  }
+
+  template <class Shape>
+  void MpmSolver::remap_momentum()
+  {
+    // MUSL (Sulsky et al. 1995): map the updated point momentum back to the
+    // grid, v_i = sum S m_p v_p / m_i, into slots 3, 4 (the FLIP increment
+    // is no longer needed), then the boundary conditions again.
+    const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    const auto & P  = points_;
+    constexpr int S = Shape::stencil;
+    for (std::size_t i = active_lo_; i <= active_hi_; ++i)
+      nodes_[node_stride * i + 3] = nodes_[node_stride * i + 4] = 0.;
+    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+      double *G = k == 0 ? nodes_.data() : thread_nodes_[k].data();
+      double  Sx[S], dSx[S], Sy[S], dSy[S];
+      for (std::size_t p = b; p < e; ++p)
+        {
+          const double lp = lp_of_body_[P.body[p]];
+          const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, lp, Sx, dSx);
+          const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, lp, Sy, dSy);
+          const std::size_t base = std::size_t(P.material[p]) * nodes_per_field_ +
+                                   std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
+          const double mvx = P.mass[p] * P.vx[p], mvy = P.mass[p] * P.vy[p];
+          for (int j = 0; j < S; ++j)
+            {
+              double *row = G + node_stride * (base + std::size_t(j) * row_);
+              for (int i = 0; i < S; ++i)
+                {
+                  const double w = Sx[i] * Sy[j];
+                  row[node_stride * i + 3] += w * mvx;
+                  row[node_stride * i + 4] += w * mvy;
+                }
+            }
+        }
+    });
+    for (unsigned k = 1; k < n_threads_; ++k)
+      {
+        const auto [lo, hi] = chunk_range_[k];
+        if (lo > hi)
+          continue;
+        double *src = thread_nodes_[k].data();
+        for (std::size_t i = node_stride * lo; i < node_stride * (hi + 1); i += node_stride)
+          {
+            nodes_[i + 3] += src[i + 3];
+            nodes_[i + 4] += src[i + 4];
+            src[i + 3] = src[i + 4] = 0.;
+          }
+      }
+    for (std::size_t i = active_lo_; i <= active_hi_; ++i)
+      {
+        double *n = &nodes_[node_stride * i];
+        if (n[0] > tiny_mass_)
+          {
+            n[3] /= n[0];
+            n[4] /= n[0];
+          }
+        else
+          n[3] = n[4] = 0.;
+      }
+    if (n_fields_ > 1)
+      contact_between_fields(3);
+    apply_boundary_conditions(3);
+  }
+
+  template <class Shape, int pass>
+  void MpmSolver::grid_to_points(const double dt)
+  {
+    // pass: g2p_full (USL), g2p_velocity (MUSL: point velocities only),
+    // g2p_kinematics (MUSL: position from v*, L from the re-mapped velocity).
+    const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    const double xmax = scene_.grid.x_max(), ymax = scene_.grid.y_max();
+    const double gx = scene_.gravity[0], gy = scene_.gravity[1];
+    const double inv_scale = 1. / scene_.mpm.density_scaling;
+    const double flip      = scene_.mpm.flip_fraction, pic = 1. - flip;
+    const double slack     = 0.5 * scene_.grid.cell_size; // ghost layer
+    auto &       P         = points_;
+    double *     pxi       = P.xi.empty() ? nullptr : P.xi.data();
+    const double *pfx = P.fx.empty() ? nullptr : P.fx.data();
+    const double *pfy = P.fy.empty() ? nullptr : P.fy.data();
+    constexpr int S   = Shape::stencil;
+    std::vector<ChunkStats> stats(n_threads_);
+
+    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+      ChunkStats  st;
+      double      Sx[S], dSx[S], Sy[S], dSy[S];
+      const double *G = nodes_.data();
+      for (std::size_t p = b; p < e; ++p)
+        {
+          const double lp = lp_of_body_[P.body[p]];
+          const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, lp, Sx, dSx);
+          const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, lp, Sy, dSy);
+          const unsigned mat = P.material[p];
+          const std::size_t base = std::size_t(mat) * nodes_per_field_ +
+                                   std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
+          double vpx = 0, vpy = 0, dvx = 0, dvy = 0, L[4] = {0, 0, 0, 0};
+          for (int j = 0; j < S; ++j)
+            {
+              const double *row = G + node_stride * (base + std::size_t(j) * row_);
+              for (int i = 0; i < S; ++i)
+                {
+                  const double  w = Sx[i] * Sy[j];
+                  const double  dx = dSx[i] * Sy[j], dy = Sx[i] * dSy[j];
+                  const double *n = row + node_stride * i;
+                  vpx += w * n[1];
+                  vpy += w * n[2];
+                  if constexpr (pass != g2p_kinematics)
+                    {
+                      dvx += w * n[3];
+                      dvy += w * n[4];
+                    }
+                  constexpr int l = pass == g2p_kinematics ? 3 : 1;
+                  if constexpr (pass != g2p_velocity)
+                    {
+                      L[0] += n[l] * dx;
+                      L[1] += n[l] * dy;
+                      L[2] += n[l + 1] * dx;
+                      L[3] += n[l + 1] * dy;
+                    }
+                }
+            }
+          for (double &l : L)
+            l *= inv_h_;
+          // velocity (FLIP/PIC blend) and position
+          if constexpr (pass == g2p_velocity)
+            {
+              P.vx[p] = flip * (P.vx[p] + dvx) + pic * vpx;
+              P.vy[p] = flip * (P.vy[p] + dvy) + pic * vpy;
+              continue;
+            }
+          const double vx = pass == g2p_full ? flip * (P.vx[p] + dvx) + pic * vpx : P.vx[p];
+          const double vy = pass == g2p_full ? flip * (P.vy[p] + dvy) + pic * vpy : P.vy[p];
+          P.vx[p]         = vx;
+          P.vy[p]         = vy;
+          const double ux = dt * vpx, uy = dt * vpy;
+          const double x = (P.x[p] += ux), y = (P.y[p] += uy);
+          const double mt = P.mass[p] * inv_scale;
+          st.gravity += mt * (gx * ux + gy * uy);
+          if (pfx)
+            st.external += pfx[p] * ux + pfy[p] * uy;
+          // F <- (I + dt L) F, V <- det(I + dt L) V
+          const double a = 1. + dt * L[0], bb = dt * L[1], c = dt * L[2], d = 1. + dt * L[3];
+          const double f00 = P.f00[p], f01 = P.f01[p], f10 = P.f10[p], f11 = P.f11[p];
+          P.f00[p] = a * f00 + bb * f10;
+          P.f01[p] = a * f01 + bb * f11;
+          P.f10[p] = c * f00 + d * f10;
+          P.f11[p] = c * f01 + d * f11;
+          const double V = (P.volume[p] *= a * d - bb * c);
+          // stress
+          double s[4] = {P.sxx[p], P.syy[p], P.sxy[p], P.szz[p]};
+          if (kind_[mat] == MaterialType::von_mises)
+            {
+              const auto & vm  = materials_.von_mises(mat);
+              const double dxi = vm.update(L, dt, s, vm.su);
+              pxi[p] += dxi;
+              st.plastic += V * vm.su * dxi;
+            }
+          else
+            materials_.elastic(mat).update(L, dt, s);
+          P.sxx[p] = s[0];
+          P.syy[p] = s[1];
+          P.sxy[p] = s[2];
+          P.szz[p] = s[3];
+          st.max_signal = std::max(st.max_signal, wave_speed_[mat] + std::sqrt(vx * vx + vy * vy));
+          if (!std::isfinite(x + y + vx + vy + V + s[0] + s[1] + s[2] + s[3]))
+            st.bad = true;
+          if (x < x0 || x > xmax || y < y0 || y > ymax)
+            {
+              st.lost = true;
+              if (x < x0 - slack || x > xmax + slack || y < y0 - slack || y > ymax + slack)
+                st.wall = true;
+            }
+        }
+      stats[k] = st;
+    });
+
+    max_signal_speed_ = 0;
+    for (const auto &st : stats)
+      {
+        max_signal_speed_ = std::max(max_signal_speed_, st.max_signal);
+        plastic_work_ += st.plastic;
+        gravity_work_ += st.gravity;
+        external_work_ += st.external;
+        non_finite_  = non_finite_ || st.bad;
+        points_lost_ = points_lost_ || st.lost;
+        if (st.wall)
+          wall_error_ = "wall";
+      }
+  }
+
+  double MpmSolver::advance()
+  {
+    double dt = scene_.time.fixed_time_step > 0 ? scene_.time.fixed_time_step : stable_time_step();
+    if (scene_.time.fixed_time_step > 0 &&
+        dt > scene_.grid.cell_size / max_signal_speed_)
+      {
+        std::ostringstream s;
+        s << "step " << step_ << ": the fixed time step " << dt
+          << " s exceeds the CFL limit h/max(c+|v|) = "
+          << scene_.grid.cell_size / max_signal_speed_ << " s";
+        throw Instability(s.str());
+      }
+    dt = std::min(dt, scene_.time.end_time - time_);
+    if (step_ > 0 && step_ % scene_.mpm.sort_interval == 0)
+      sort_points();
+
+    const bool gimp = scene_.mpm.shape_functions == ShapeFunctionType::gimp;
+    gimp ? points_to_grid<GimpShape>() : points_to_grid<LinearShape>();
+    integrate_grid(dt);
+    if (n_fields_ > 1)
+      contact_between_fields();
+    apply_boundary_conditions();
+    finish_grid_update();
+    if (scene_.mpm.musl)
+      {
+        if (gimp)
+          {
+            grid_to_points<GimpShape, g2p_velocity>(dt);
+            remap_momentum<GimpShape>();
+            grid_to_points<GimpShape, g2p_kinematics>(dt);
+          }
+        else
+          {
+            grid_to_points<LinearShape, g2p_velocity>(dt);
+            remap_momentum<LinearShape>();
+            grid_to_points<LinearShape, g2p_kinematics>(dt);
+          }
+      }
+    else
+      gimp ? grid_to_points<GimpShape, g2p_full>(dt) : grid_to_points<LinearShape, g2p_full>(dt);
+
+    point_updates_ += double(points_.size());
+    time_ += dt;
+    dt_ = dt;
+    ++step_;
+    check_state();
+    return dt;
+  }
+
+  void MpmSolver::check_state()
+  {
+    if (non_finite_)
+      report_non_finite();
+    if (!wall_error_.empty())
+      {
+        const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+        const double slack = 0.5 * scene_.grid.cell_size;
+        for (std::size_t p = 0; p < points_.size(); ++p)
+          {
+            const double x = points_.x[p], y = points_.y[p];
+            if (x < x0 - slack || x > scene_.grid.x_max() + slack || y < y0 - slack ||
+                y > scene_.grid.y_max() + slack)
+              {
+                std::ostringstream s;
+                s << "step " << step_ << ", point " << points_.id[p] << " of body '"
+                  << scene_.bodies[points_.body[p]].name << "' at (" << x << ", " << y
+                  << "): the point left the grid through a fixed or slip boundary "
+                     "(enlarge the grid or make that boundary free)";
+                throw Instability(s.str());
+              }
+          }
+      }
+    if (points_lost_)
+      sort_points();
+  }
+
+  void MpmSolver::report_non_finite() const
+  {
+    const auto &P = points_;
+    const std::vector<std::pair<const char *, const std::vector<double> *>> fields = {
+      {"velocity_x", &P.vx}, {"velocity_y", &P.vy}, {"position_x", &P.x},
+      {"position_y", &P.y},  {"volume", &P.volume}, {"stress_xx", &P.sxx},
+      {"stress_yy", &P.syy}, {"stress_xy", &P.sxy}, {"stress_zz", &P.szz}};
+    for (std::size_t p = 0; p < P.size(); ++p)
+      for (const auto &[name, v] : fields)
+        if (!std::isfinite((*v)[p]))
+          {
+            std::ostringstream s;
+            s << "step " << step_ << " (t = " << time_ << " s), point " << P.id[p]
+              << " of body '" << scene_.bodies[P.body[p]].name << "' initially at ("
+              << P.x0[p] << ", " << P.y0[p] << "): " << name << " became non-finite";
+            throw Instability(s.str());
+          }
+    throw Instability("step " + std::to_string(step_) + ": the state became non-finite");
+  }
+
+  MpmSolver::Totals MpmSolver::totals() const
+  {
+    Totals      t;
+    const auto &P = points_;
+    for (std::size_t p = 0; p < P.size(); ++p)
+      {
+        const double m = P.mass[p];
+        t.mass += m;
+        t.momentum_x += m * P.vx[p];
+        t.momentum_y += m * P.vy[p];
+        t.kinetic += 0.5 * m * (P.vx[p] * P.vx[p] + P.vy[p] * P.vy[p]);
+        const auto & spec = materials_.spec(P.material[p]);
+        const double s[4] = {P.sxx[p], P.syy[p], P.sxy[p], P.szz[p]};
+        t.elastic += P.volume[p] *
+                     elastic_energy_density(s, spec.bulk_modulus(), spec.shear_modulus);
+      }
+    t.plastic_work  = plastic_work_;
+    t.gravity_work  = gravity_work_;
+    t.external_work = external_work_;
+    const double E  = t.kinetic + t.elastic + t.plastic_work;
+    const double W  = t.gravity_work + t.external_work;
+    const double scale = std::max({std::abs(initial_energy_), std::abs(W), std::abs(E), 1e-300});
+    t.balance_error = (E - W - initial_energy_) / scale;
+    return t;
+  }
+
+  double MpmSolver::bytes_per_point() const
+  {
+    double bytes = points_.memory_bytes();
+    bytes += nodes_.capacity() * sizeof(double);
+    for (const auto &t : thread_nodes_)
+      bytes += t.capacity() * sizeof(double);
+    bytes += scratch_.capacity() * sizeof(double) + order_.capacity() * sizeof(std::uint32_t) +
+             counts_.capacity() * sizeof(std::uint32_t);
+    return points_.size() ? bytes / points_.size() : 0.;
+  }
+
+  // ------------------------------------------------------------------ output
+  std::vector<std::string> MpmSolver::series_columns() const
+  {
+    std::vector<std::string> c = {"time", "step", "dt", "n_points", "mass", "momentum_x",
+                                  "momentum_y", "kinetic_energy", "elastic_energy",
+                                  "plastic_work", "gravity_work", "external_work",
+                                  "energy_balance_error"};
+    for (const auto &b : scene_.bodies)
+      for (const char *q : {"_disp_x", "_disp_y", "_vel_x", "_vel_y"})
+        c.push_back(b.name + q);
+    return c;
+  }
+
+  void MpmSolver::write_series_row()
+  {
+    if (output_->last_series_time == time_)
+      return;
+    output_->last_series_time = time_;
+    const auto          t = totals();
+    std::vector<double> row = {time_, double(step_), dt_, double(points_.size()), t.mass,
+                               t.momentum_x, t.momentum_y, t.kinetic, t.elastic,
+                               t.plastic_work, t.gravity_work, t.external_work,
+                               t.balance_error};
+    const unsigned nb = scene_.bodies.size();
+    std::vector<double> m(nb, 0), ux(nb, 0), uy(nb, 0), px(nb, 0), py(nb, 0);
+    const auto &P = points_;
+    for (std::size_t p = 0; p < P.size(); ++p)
+      {
+        const unsigned b = P.body[p];
+        m[b] += P.mass[p];
+        ux[b] += P.mass[p] * (P.x[p] - P.x0[p]);
+        uy[b] += P.mass[p] * (P.y[p] - P.y0[p]);
+        px[b] += P.mass[p] * P.vx[p];
+        py[b] += P.mass[p] * P.vy[p];
+      }
+    for (unsigned b = 0; b < nb; ++b)
+      {
+        const double inv = m[b] > 0 ? 1. / m[b] : 0.;
+        for (double v : {ux[b] * inv, uy[b] * inv, px[b] * inv, py[b] * inv})
+          row.push_back(v);
+      }
+    output_->series.write_row(row);
+  }
+
+  void MpmSolver::write_snapshot()
+  {
+    auto &            o = *output_;
+    std::ostringstream name;
+    name << "points_" << std::setw(5) << std::setfill('0') << o.snapshot_count << ".vtu";
+    write_points_vtu(o.dir + "/" + name.str(), points_);
+    o.points_pvd.add(time_, name.str());
+    o.last_snapshot_time = time_;
+    o.points_pvd.write(o.dir + "/points.pvd");
+    if (scene_.output.write_grid)
+      {
+        const auto &map = grid_->dof_to_node();
+        std::vector<std::vector<double>> v(3, std::vector<double>(map.size(), 0.));
+        for (std::size_t d = 0; d < map.size(); ++d)
+          {
+            const std::size_t node = std::size_t(map[d][1] + 1) * row_ + map[d][0] + 1;
+            double m = 0, px = 0, py = 0;
+            for (unsigned f = 0; f < n_fields_; ++f)
+              {
+                const double *n = &nodes_[node_stride * (std::size_t(f) * nodes_per_field_ + node)];
+                m += n[0];
+                px += n[0] * n[1];
+                py += n[0] * n[2];
+              }
+            v[0][d] = m;
+            v[1][d] = m > 0 ? px / m : 0.;
+            v[2][d] = m > 0 ? py / m : 0.;
+          }
+        std::ostringstream gname;
+        gname << "grid_" << std::setw(5) << std::setfill('0') << o.snapshot_count << ".vtu";
+        grid_->write_vtu(o.dir + "/" + gname.str(), {"nodal_mass", "velocity_x", "velocity_y"}, v);
+        o.grid_pvd.add(time_, gname.str());
+        o.grid_pvd.write(o.dir + "/grid.pvd");
+      }
+    ++o.snapshot_count;
+  }
+
+  void MpmSolver::write_summary(const std::string &status, const std::string &message,
+                                const double wall) const
+  {
+    JsonObject j;
+    j.add("scene", scene_.name)
+      .add("solver", "MPM")
+      .add("status", status)
+      .add("message", message)
+      .add("parameter_file", scene_.parameter_file)
+      .add("wall_seconds", wall)
+      .add("steps", step_)
+      .add("time", time_)
+      .add("points", points_.size())
+      .add("cells", grid_->n_cells())
+      .add("nodes", grid_->n_nodes())
+      .add("fields", n_fields_)
+      .add("threads", n_threads_)
+      .add("shape_functions",
+           scene_.mpm.shape_functions == ShapeFunctionType::gimp ? "GIMP" : "linear")
+      .add("point_updates", point_updates_)
+      .add("step_seconds", compute_seconds_)
+      .add("point_updates_per_second",
+           compute_seconds_ > 0 ? point_updates_ / compute_seconds_ : 0.)
+      .add("point_updates_per_second_per_core",
+           compute_seconds_ > 0 ? point_updates_ / compute_seconds_ / n_threads_ : 0.)
+      .add("bytes_per_point", bytes_per_point())
+      .add("contact_nodes_visited", contact_nodes_)
+      .add("density_scaling", scene_.mpm.density_scaling);
+    // Johnson number rho v^2 / s_u of the (scaled) soil
+    double vref = scene_.mpm.reference_velocity;
+    double J    = -1;
+    for (unsigned m = 0; m < materials_.size(); ++m)
+      if (materials_.spec(m).type == MaterialType::von_mises)
+        J = std::max(J, materials_.spec(m).density * scene_.mpm.density_scaling * vref * vref /
+                          materials_.spec(m).shear_strength);
+    if (J >= 0)
+      j.add("reference_velocity", vref).add("johnson_number", J);
+    else
+      j.add_null("johnson_number");
+    const auto cols = series_columns();
+    const auto t    = totals();
+    JsonObject r;
+    r.add("final_kinetic_energy", t.kinetic)
+      .add("final_elastic_energy", t.elastic)
+      .add("final_plastic_work", t.plastic_work)
+      .add("final_gravity_work", t.gravity_work)
+      .add("final_energy_balance_error", t.balance_error)
+      .add("final_momentum_x", t.momentum_x)
+      .add("final_momentum_y", t.momentum_y)
+      .add("final_mass", t.mass);
+    j.add("results", r);
+    j.write(output_->dir + "/summary.json");
+  }
+
+  int MpmSolver::run()
+  {
+    namespace fs   = std::filesystem;
+    using clock    = std::chrono::steady_clock;
+    const auto t0  = clock::now();
+    output_        = std::make_unique<Output>();
+    auto &o        = *output_;
+    o.dir          = scene_.output.directory;
+    fs::create_directories(o.dir);
+    {
+      std::ofstream prm(o.dir + "/parameters.prm");
+      prm << scene_.used_parameters;
+    }
+    initialise();
+    if (scene_.mpm.reference_velocity == 0)
+      for (std::size_t p = 0; p < points_.size(); ++p)
+        scene_.mpm.reference_velocity =
+          std::max(scene_.mpm.reference_velocity, std::hypot(points_.vx[p], points_.vy[p]));
+
+    std::cout << "geompm: scene '" << scene_.name << "' (MPM, "
+              << (scene_.mpm.shape_functions == ShapeFunctionType::gimp ? "GIMP" : "linear")
+              << "), " << points_.size() << " points, " << grid_->n_cells() << " cells, "
+              << n_fields_ << " material field(s), " << n_threads_ << " thread(s)\n"
+              << "         output in " << o.dir << std::endl;
+
+    o.series.open(o.dir + "/series.csv", series_columns());
+    write_series_row();
+    o.next_series = scene_.output.series_interval;
+    const bool snapshots = scene_.output.snapshot_interval > 0;
+    if (snapshots)
+      {
+        write_snapshot();
+        o.next_snapshot = scene_.output.snapshot_interval;
+      }
+
+    std::string status = "completed", message;
+    const double T       = scene_.time.end_time;
+    const auto   start   = clock::now();
+    auto         last_progress = start;
+    double       compute_seconds = 0;
+    while (time_ < T * (1 - 1e-12) &&
+           (scene_.time.max_steps == 0 || step_ < scene_.time.max_steps))
+      {
+        const auto s0 = clock::now();
+        try
+          {
+            advance();
+          }
+        catch (const Instability &e)
+          {
+            status  = "unstable";
+            message = e.what();
+            std::cerr << "geompm: the run became unstable: " << message
+                      << "\n        the last good output is kept in " << o.dir << std::endl;
+            break;
+          }
+        const auto s1 = clock::now();
+        compute_seconds += std::chrono::duration<double>(s1 - s0).count();
+        if (time_ >= o.next_series * (1 - 1e-12))
+          {
+            write_series_row();
+            while (o.next_series <= time_ * (1 + 1e-12))
+              o.next_series += scene_.output.series_interval;
+          }
+        if (snapshots && time_ >= o.next_snapshot * (1 - 1e-12))
+          {
+            write_snapshot();
+            while (o.next_snapshot <= time_ * (1 + 1e-12))
+              o.next_snapshot += scene_.output.snapshot_interval;
+          }
+        const double since = std::chrono::duration<double>(s1 - last_progress).count();
+        if (scene_.output.progress_interval > 0 && since >= scene_.output.progress_interval)
+          {
+            last_progress        = s1;
+            const double elapsed = std::chrono::duration<double>(s1 - start).count();
+            double       frac    = time_ / T;
+            if (scene_.time.max_steps > 0)
+              frac = std::max(frac, double(step_) / scene_.time.max_steps);
+            std::cout << "  step " << std::setw(8) << step_ << "  t = " << std::setprecision(4)
+                      << std::scientific << time_ << " / " << T << "  dt = " << dt_
+                      << std::defaultfloat << "  points " << points_.size() << "  "
+                      << std::fixed << std::setprecision(0) << elapsed << " s, about "
+                      << (frac > 0 ? elapsed * (1 - frac) / frac : 0.) << " s left"
+                      << std::defaultfloat << std::setprecision(6) << std::endl;
+          }
+      }
+    if (status == "completed")
+      {
+        write_series_row();
+        if (snapshots && o.last_snapshot_time < time_)
+          write_snapshot();
+        if (scene_.output.write_final_points)
+          write_points_csv(o.dir + "/points_final.csv", points_);
+      }
+    const double wall = std::chrono::duration<double>(clock::now() - t0).count();
+    compute_seconds_ = compute_seconds;
+    write_summary(status, message, wall);
+    const auto t = totals();
+    std::cout << "geompm: " << status << " after " << step_ << " steps, t = " << time_
+              << " s, wall " << std::setprecision(3) << wall << " s ("
+              << std::setprecision(3) << (compute_seconds > 0 ? point_updates_ / compute_seconds / n_threads_ / 1e6 : 0)
+              << " M point-updates/s/core)\n"
+              << "        kinetic " << t.kinetic << " J, elastic " << t.elastic
+              << " J, plastic " << t.plastic_work << " J, gravity work " << t.gravity_work
+              << " J, energy balance error " << t.balance_error << std::setprecision(6)
+              << std::endl;
+    return status == "completed" ? 0 : 3;
+  }
+} // namespace geompm

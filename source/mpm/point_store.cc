@@ -1,0 +1,85 @@
+#include <geompm/mpm/point_store.h>
+
+namespace geompm
+{
+  namespace
+  {
+    template <typename T, typename S>
+    void gather(std::vector<T> &v, const std::vector<std::uint32_t> &order, std::vector<S> &tmp)
+    {
+      if (v.empty())
+        return;
+      if constexpr (std::is_same_v<T, S>)
+        {
+          tmp.resize(order.size());
+          for (std::size_t i = 0; i < order.size(); ++i)
+            tmp[i] = v[order[i]];
+          v.swap(tmp);
+        }
+      else
+        {
+          std::vector<T> t(order.size());
+          for (std::size_t i = 0; i < order.size(); ++i)
+            t[i] = v[order[i]];
+          v.swap(t);
+        }
+    }
+  } // namespace
+
+  void PointStore::permute(const std::vector<std::uint32_t> &order, std::vector<double> &scratch)
+  {
+    for (auto *v : {&x, &y, &vx, &vy, &x0, &y0, &mass, &volume, &f00, &f01, &f10, &f11,
+                    &sxx, &syy, &sxy, &szz, &xi, &fx, &fy})
+      gather(*v, order, scratch);
+    std::vector<std::uint32_t> t32;
+    gather(id, order, t32);
+    gather(cell, order, t32);
+    std::vector<std::uint16_t> t16;
+    gather(material, order, t16);
+    gather(body, order, t16);
+  }
+
+  std::size_t PointStore::memory_bytes() const
+  {
+    std::size_t b = 0;
+    for (const auto *v : {&x, &y, &vx, &vy, &x0, &y0, &mass, &volume, &f00, &f01, &f10, &f11,
+                          &sxx, &syy, &sxy, &szz, &xi, &fx, &fy})
+      b += v->capacity() * sizeof(double);
+    b += (id.capacity() + cell.capacity()) * sizeof(std::uint32_t);
+    b += (material.capacity() + body.capacity()) * sizeof(std::uint16_t);
+    return b;
+  }
+
+  void PointStore::push_back(const double px, const double py, const double m, const double v,
+                             const unsigned mat, const unsigned b, const bool with_history,
+                             const bool with_force)
+  {
+    id.push_back(static_cast<std::uint32_t>(x.size()));
+    x.push_back(px);
+    y.push_back(py);
+    x0.push_back(px);
+    y0.push_back(py);
+    vx.push_back(0);
+    vy.push_back(0);
+    mass.push_back(m);
+    volume.push_back(v);
+    f00.push_back(1);
+    f01.push_back(0);
+    f10.push_back(0);
+    f11.push_back(1);
+    sxx.push_back(0);
+    syy.push_back(0);
+    sxy.push_back(0);
+    szz.push_back(0);
+    if (with_history)
+      xi.push_back(0);
+    if (with_force)
+      {
+        fx.push_back(0);
+        fy.push_back(0);
+      }
+    material.push_back(static_cast<std::uint16_t>(mat));
+    body.push_back(static_cast<std::uint16_t>(b));
+    cell.push_back(0);
+  }
+} // namespace geompm

@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cc)
+add_executable(unit_tests ${UNIT_TEST_SOURCES})
+target_link_libraries(unit_tests geompm_core GTest::gtest GTest::gtest_main)
+deal_ii_setup_target(unit_tests)
+target_compile_definitions(unit_tests PRIVATE GEOMPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                              GEOMPM_BINARY="$<TARGET_FILE:geompm>")
+add_dependencies(unit_tests geompm)
+include(GoogleTest)
+gtest_discover_tests(unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Coarse variants of the verification cases (minutes in all).
+foreach(case bar_vibration two_disks objectivity geostatic)
+  add_test(NAME verification_quick.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run --quick ${case}
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(verification_quick.${case} PROPERTIES LABELS verification-quick
+                       ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 900)
+  add_test(NAME verification.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run ${case}
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(verification.${case} PROPERTIES LABELS verification
+                       ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 7200)
+endforeach()

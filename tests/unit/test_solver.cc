@@ -1,0 +1,133 @@
+#include <geompm/mpm/mpm_solver.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace geompm;
+
+namespace
+{
+  Scene block_scene(double E = 1e6, double rho = 1000, double vx = 0)
+  {
+    Scene s;
+    s.name             = "unit";
+    s.grid.origin      = {{0, 0}};
+    s.grid.n_cells     = {{10, 6}};
+    s.grid.cell_size   = 0.1;
+    s.grid.boundary    = {{BoundaryType::free, BoundaryType::free, BoundaryType::free,
+                           BoundaryType::free}};
+    s.time.end_time    = 1;
+    s.time.cfl         = 0.4;
+    s.mpm.threads      = 1;
+    MaterialSpec m;
+    m.name          = "steel";
+    m.density       = rho;
+    m.poisson_ratio = 0.25;
+    m.shear_modulus = E / 2.5;
+    s.materials     = {m};
+    BodySpec b;
+    b.name             = "block";
+    b.material         = "steel";
+    b.shape            = "rectangle";
+    b.outline          = {{{0.3, 0.2}}, {{0.7, 0.2}}, {{0.7, 0.4}}, {{0.3, 0.4}}};
+    b.initial_velocity = {{std::to_string(vx), "0"}};
+    s.bodies           = {b};
+    s.output.progress_interval = 0;
+    return s;
+  }
+} // namespace
+
+TEST(Solver, CflTimeStep)
+{
+  const Scene s = block_scene(1e6, 1000, 3.0);
+  MpmSolver   solver(s);
+  solver.initialise();
+  const auto & m = s.materials[0];
+  const double c = std::sqrt(m.p_wave_modulus() / m.density);
+  EXPECT_NEAR(solver.stable_time_step(), 0.4 * 0.1 / (c + 3.0), 1e-15);
+}
+
+TEST(Solver, SeedingMassAndPoints)
+{
+  const Scene s = block_scene();
+  MpmSolver   solver(s);
+  solver.initialise();
+  // 4 x 2 cells of 2 x 2 points
+  EXPECT_EQ(solver.points().size(), 32u);
+  double m = 0;
+  for (double pm : solver.points().mass)
+    m += pm;
+  EXPECT_NEAR(m, 1000 * 0.4 * 0.2, 1e-9);
+}
+
+TEST(Solver, SortOrdersPointsByCellAndKeepsTheirData)
+{
+  Scene     s = block_scene();
+  MpmSolver solver(s);
+  solver.initialise();
+  auto &P = solver.points();
+  // scramble: reverse the order and tag each point by its position
+  std::vector<std::uint32_t> rev(P.size());
+  for (std::size_t i = 0; i < P.size(); ++i)
+    rev[i] = static_cast<std::uint32_t>(P.size() - 1 - i);
+  std::vector<double> scratch;
+  P.permute(rev, scratch);
+  for (std::size_t i = 0; i < P.size(); ++i)
+    P.sxx[i] = 1000 * P.x[i] + P.y[i];
+  solver.sort_points();
+  for (std::size_t i = 1; i < P.size(); ++i)
+    EXPECT_LE(P.cell[i - 1], P.cell[i]);
+  for (std::size_t i = 0; i < P.size(); ++i)
+    {
+      EXPECT_DOUBLE_EQ(P.sxx[i], 1000 * P.x[i] + P.y[i]);
+      const unsigned cx = static_cast<unsigned>(std::floor(P.x[i] / 0.1));
+      const unsigned cy = static_cast<unsigned>(std::floor(P.y[i] / 0.1));
+      EXPECT_EQ(P.cell[i], cy * 10 + cx);
+    }
+}
+
+TEST(Solver, FreeFlightConservesMomentumAndTranslates)
+{
+  // A stress-free block moving at constant velocity: one USL step moves it
+  // by v dt exactly and keeps the momentum to round-off (GIMP partition of
+  // unity), with both one and two threads.
+  for (unsigned threads : {1u, 2u})
+    {
+      Scene s       = block_scene(1e6, 1000, 2.0);
+      s.mpm.threads = threads;
+      MpmSolver solver(s);
+      solver.initialise();
+      const double x0 = solver.points().x[0];
+      const double dt = solver.advance();
+      const auto   t  = solver.totals();
+      EXPECT_NEAR(t.momentum_x, 2.0 * t.mass, 1e-12 * t.mass);
+      EXPECT_NEAR(t.momentum_y, 0.0, 1e-12 * t.mass);
+      // point 0 may have moved in the sort; find by id
+      const auto &P = solver.points();
+      for (std::size_t i = 0; i < P.size(); ++i)
+        if (P.id[i] == 0)
+          EXPECT_NEAR(P.x[i], x0 + 2.0 * dt, 1e-14);
+    }
+}
+
+TEST(Solver, NonFiniteStateStopsWithStepPointAndQuantity)
+{
+  Scene     s = block_scene();
+  MpmSolver solver(s);
+  solver.initialise();
+  solver.points().sxx[3] = std::nan("");
+  try
+    {
+      solver.advance();
+      FAIL() << "expected an Instability";
+    }
+  catch (const Instability &e)
+    {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("step 1"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("point "), std::string::npos) << msg;
+      EXPECT_NE(msg.find("non-finite"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("block"), std::string::npos) << msg;
+    }
+}
