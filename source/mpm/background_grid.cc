@@ -21,13 +21,18 @@ namespace geompm
 
   BackgroundGrid::BackgroundGrid(const GridSpec &spec)
     : spec_(spec)
-    , impl_(std::make_unique<Impl>())
+  {}
+
+  void BackgroundGrid::build() const
   {
-    const dealii::Point<2> p0(spec.origin[0], spec.origin[1]);
-    const dealii::Point<2> p1(spec.x_max(), spec.y_max());
+    if (impl_)
+      return;
+    impl_ = std::make_unique<Impl>();
+    const dealii::Point<2> p0(spec_.origin[0], spec_.origin[1]);
+    const dealii::Point<2> p1(spec_.x_max(), spec_.y_max());
     // colorize: boundary ids 0 left, 1 right, 2 bottom, 3 top (= Face)
     dealii::GridGenerator::subdivided_hyper_rectangle(
-      impl_->tria, {spec.n_cells[0], spec.n_cells[1]}, p0, p1, /*colorize=*/true);
+      impl_->tria, {spec_.n_cells[0], spec_.n_cells[1]}, p0, p1, /*colorize=*/true);
     impl_->dofs.reinit(impl_->tria);
     impl_->dofs.distribute_dofs(impl_->fe);
 
@@ -37,20 +42,35 @@ namespace geompm
         {
           const auto p = cell->vertex(v);
           dof_to_node_[cell->vertex_dof_index(v, 0)] = {
-            {static_cast<unsigned>(std::lround((p[0] - spec.origin[0]) / spec.cell_size)),
-             static_cast<unsigned>(std::lround((p[1] - spec.origin[1]) / spec.cell_size))}};
+            {static_cast<unsigned>(std::lround((p[0] - spec_.origin[0]) / spec_.cell_size)),
+             static_cast<unsigned>(std::lround((p[1] - spec_.origin[1]) / spec_.cell_size))}};
         }
   }
 
   BackgroundGrid::~BackgroundGrid() = default;
 
-  unsigned BackgroundGrid::n_cells() const { return impl_->tria.n_active_cells(); }
-  unsigned BackgroundGrid::n_nodes() const { return impl_->dofs.n_dofs(); }
+  const std::vector<std::array<unsigned, 2>> &BackgroundGrid::dof_to_node() const
+  {
+    build();
+    return dof_to_node_;
+  }
+
+  int BackgroundGrid::boundary_id_at(const double x, const double y) const
+  {
+    build();
+    const double tol = 1e-9 * spec_.cell_size;
+    for (const auto &cell : impl_->tria.active_cell_iterators())
+      for (const auto &face : cell->face_iterators())
+        if (face->at_boundary() && face->center().distance(dealii::Point<2>(x, y)) < tol)
+          return face->boundary_id();
+    return -1;
+  }
 
   void BackgroundGrid::write_vtu(const std::string &                     filename,
                                  const std::vector<std::string> &        names,
                                  const std::vector<std::vector<double>> &nodal_values) const
   {
+    build();
     dealii::DataOut<2> out;
     out.attach_dof_handler(impl_->dofs);
     std::vector<dealii::Vector<double>> vectors(nodal_values.size());

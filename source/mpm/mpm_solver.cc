@@ -231,8 +231,11 @@ namespace geompm
   void MpmSolver::points_to_grid()
   {
     // clear what the last step touched
-    std::fill(nodes_.begin() + node_stride * active_lo_,
-              nodes_.begin() + node_stride * (active_hi_ + 1), 0.);
+    for_each_chunk(threads_->arena, n_threads_, node_stride * (active_hi_ + 1 - active_lo_),
+                   [&](unsigned, std::size_t b, std::size_t e) {
+                     std::fill(nodes_.begin() + node_stride * active_lo_ + b,
+                               nodes_.begin() + node_stride * active_lo_ + e, 0.);
+                   });
     const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
     const double gx = scene_.gravity[0], gy = scene_.gravity[1];
     const double inv_scale = 1. / scene_.mpm.density_scaling;
@@ -288,23 +291,34 @@ namespace geompm
           continue;
         active_lo_ = std::min(active_lo_, lo);
         active_hi_ = std::max(active_hi_, hi);
-        if (k == 0)
-          continue;
-        double *src = thread_nodes_[k].data();
-        for (std::size_t i = node_stride * lo; i < node_stride * (hi + 1); ++i)
-          {
-            nodes_[i] += src[i];
-            src[i] = 0.;
-          }
       }
     if (active_lo_ > active_hi_)
       active_lo_ = active_hi_ = 0;
+    if (n_threads_ == 1)
+      return;
+    // add the thread-private grids into the main one, in parallel over nodes
+    for_each_chunk(threads_->arena, n_threads_, active_hi_ + 1 - active_lo_,
+                   [&](unsigned, std::size_t b, std::size_t e) {
+                     for (unsigned k = 1; k < n_threads_; ++k)
+                       {
+                         const std::size_t lo = std::max(active_lo_ + b, chunk_range_[k].first);
+                         const std::size_t hi = std::min(active_lo_ + e, chunk_range_[k].second + 1);
+                         double *          src = thread_nodes_[k].data();
+                         for (std::size_t i = node_stride * lo; i < node_stride * hi; ++i)
+                           {
+                             nodes_[i] += src[i];
+                             src[i] = 0.;
+                           }
+                       }
+                   });
   }
 
   void MpmSolver::integrate_grid(const double dt)
   {
     // v* = (p + dt f) / m; keep v = p / m beside it for the FLIP increment
-    for (std::size_t i = active_lo_; i <= active_hi_; ++i)
+    for_each_chunk(threads_->arena, n_threads_, active_hi_ + 1 - active_lo_,
+                   [&](unsigned, std::size_t b, std::size_t e) {
+    for (std::size_t i = active_lo_ + b; i < active_lo_ + e; ++i)
       {
         double *n = &nodes_[node_stride * i];
         if (n[0] <= tiny_mass_)
@@ -319,6 +333,7 @@ namespace geompm
         n[3] = vox;
         n[4] = voy;
       }
+                   });
   }
 
   void MpmSolver::contact_between_fields(const unsigned slot)
@@ -389,12 +404,15 @@ namespace geompm
   void MpmSolver::finish_grid_update()
   {
     // slots 3, 4: v (old) -> dv = v** - v (the FLIP increment a dt)
-    for (std::size_t i = active_lo_; i <= active_hi_; ++i)
-      {
-        double *n = &nodes_[node_stride * i];
-        n[3]      = n[1] - n[3];
-        n[4]      = n[2] - n[4];
-      }
+    for_each_chunk(threads_->arena, n_threads_, active_hi_ + 1 - active_lo_,
+                   [&](unsigned, std::size_t b, std::size_t e) {
+                     for (std::size_t i = active_lo_ + b; i < active_lo_ + e; ++i)
+                       {
+                         double *n = &nodes_[node_stride * i];
+                         n[3]      = n[1] - n[3];
+                         n[4]      = n[2] - n[4];
+                       }
+                   });
   }
 
   template <class Shape>

@@ -20,10 +20,14 @@ namespace geompm
     ~BackgroundGrid();
 
     const GridSpec &spec() const { return spec_; }
-    unsigned        n_cells() const;
-    unsigned        n_nodes() const; ///< (nx + 1)(ny + 1)
+    unsigned        n_cells() const { return spec_.n_cells[0] * spec_.n_cells[1]; }
+    /// (nx + 1)(ny + 1)
+    unsigned n_nodes() const { return (spec_.n_cells[0] + 1) * (spec_.n_cells[1] + 1); }
     /// Structured node (i, j) of deal.II DoF d (FE_Q(1)).
-    const std::vector<std::array<unsigned, 2>> &dof_to_node() const { return dof_to_node_; }
+    const std::vector<std::array<unsigned, 2>> &dof_to_node() const;
+    /// Boundary id (0 left, 1 right, 2 bottom, 3 top) of the deal.II faces
+    /// through the given point, or -1: for checks of the face convention.
+    int boundary_id_at(double x, double y) const;
 
     /// Write the grid with nodal fields (one value per deal.II DoF, i.e.
     /// per structured node via dof_to_node()) through deal.II's DataOut.
@@ -32,9 +36,11 @@ namespace geompm
                    const std::vector<std::vector<double>> &nodal_values) const;
 
   private:
+    void build() const;
+
     GridSpec spec_;
     struct Impl;
-    std::unique_ptr<Impl>                 impl_;
-    std::vector<std::array<unsigned, 2>> dof_to_node_;
+    mutable std::unique_ptr<Impl>                 impl_;
+    mutable std::vector<std::array<unsigned, 2>> dof_to_node_;
   };
 } // namespace geompm
