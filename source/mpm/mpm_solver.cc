@@ -615,6 +615,8 @@ namespace geompm
           << scene_.grid.cell_size / max_signal_speed_ << " s";
         throw Instability(s.str());
       }
+    if (!(time_ < scene_.time.end_time))
+      throw std::logic_error("MpmSolver::advance() called at the end time");
     dt = std::min(dt, scene_.time.end_time - time_);
     if (step_ > 0 && step_ % scene_.mpm.sort_interval == 0)
       sort_points();

@@ -131,3 +131,37 @@ TEST(Solver, NonFiniteStateStopsWithStepPointAndQuantity)
       EXPECT_NE(msg.find("block"), std::string::npos) << msg;
     }
 }
+
+TEST(Solver, SurchargeLoadsTheBodyFace)
+{
+  // Weightless elastic block, slip sides, fixed base, 10 kPa on its top
+  // face; PIC (FLIP fraction 0) damps the loading wave. At rest the
+  // vertical stress is the surcharge everywhere below the loaded row.
+  Scene s           = block_scene(1e6, 1000, 0);
+  s.grid.n_cells    = {{4, 12}};
+  s.grid.boundary   = {{BoundaryType::slip, BoundaryType::slip, BoundaryType::fixed,
+                        BoundaryType::free}};
+  s.bodies[0].outline = {{{0, 0}}, {{0.4, 0}}, {{0.4, 1.0}}, {{0, 1.0}}};
+  s.surcharge.body     = 0;
+  s.surcharge.face     = Face::top;
+  s.surcharge.pressure = 1e4;
+  s.mpm.flip_fraction  = 0;
+  s.time.end_time      = 100;
+  MpmSolver solver(s);
+  solver.initialise();
+  for (int k = 0; k < 3000; ++k)
+    solver.advance();
+  const auto &P = solver.points();
+  double      mean = 0;
+  unsigned    n    = 0;
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (P.y[i] < 0.8)
+      {
+        mean += P.syy[i];
+        ++n;
+      }
+  mean /= n;
+  EXPECT_NEAR(mean, -1e4, 0.005e4);
+  // work done by the surcharge is positive (it pushes the surface down)
+  EXPECT_GT(solver.totals().external_work, 0.);
+}
