@@ -27,7 +27,8 @@ namespace
            "                                   or output/<Scene name>)\n\n"
            "outputs: summary.json, series.csv, parameters.prm, and when asked for,\n"
            "points_*.vtu / grid_*.vtu with points.pvd / grid.pvd, points_final.csv.\n"
-           "exit status: 0 completed, 1 usage, 2 input error, 3 unstable run.\n";
+           "exit status: 0 completed, 1 usage, 2 input error, 3 unstable run,\n"
+           "4 other error (e.g. an output file that cannot be written).\n";
   }
 } // namespace
 

@@ -127,7 +127,8 @@ namespace geompm
       prm.declare_entry("Body", "", Patterns::Anything(),
                         "Body whose face carries the surcharge (empty = none).");
       prm.declare_entry("Face", "top", Patterns::Selection("top|bottom|left|right"),
-                        "Face of the body's bounding box that is loaded.");
+                        "Side that is loaded: the outermost point of each point "
+                        "column (top, bottom) or row (left, right) of the body.");
       prm.declare_entry("Pressure", "0", Patterns::Double(0),
                         "Surcharge pressure [Pa], pushing into the body.");
       prm.leave_subsection();
@@ -137,9 +138,10 @@ namespace geompm
     void declare_material(ParameterHandler &prm, const std::string &name)
     {
       prm.enter_subsection(name);
-      prm.declare_entry("Type", "elastic", Patterns::Selection("elastic|von Mises"),
-                        "Linear elastic (Jaumann rate) or von Mises "
-                        "elastic-perfectly plastic (radial return).");
+      prm.declare_entry("Type", "elastic", Patterns::Selection("elastic|von Mises|rigid"),
+                        "Linear elastic (Jaumann rate), von Mises "
+                        "elastic-perfectly plastic (radial return), or rigid "
+                        "(no stress; its bodies move with their velocity function).");
       prm.declare_entry("Density", "1000", Patterns::Double(0), "rho [kg/m^3].");
       prm.declare_entry("Young's modulus", "0", Patterns::Double(0),
                         "E [Pa]; give exactly one of E, G.");
@@ -158,28 +160,92 @@ namespace geompm
       prm.declare_entry("Material", "", Patterns::Anything(),
                         "Name of one of Materials/Names.");
       prm.declare_entry("Shape", "rectangle",
-                        Patterns::Selection("rectangle|polygon|trapezoid|circle"),
+                        Patterns::Selection(
+                          "rectangle|polygon|trapezoid|circle|half-circle|wedge|band"),
                         "Outline of the body.");
       prm.declare_entry("Rectangle", "0, 0, 1, 1", Patterns::List(Patterns::Double(), 4, 4),
                         "x0, y0, x1, y1 (rectangle).");
       prm.declare_entry("Center", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
                         "Centre (circle).");
-      prm.declare_entry("Radius", "0", Patterns::Double(0), "Radius (circle).");
+      prm.declare_entry("Radius", "0", Patterns::Double(0), "Radius (circle, half-circle).");
+      prm.declare_entry("Half", "right", Patterns::Selection("right|left|top|bottom"),
+                        "The half of the circle that is kept (half-circle), or "
+                        "the half of the wedge (wedge, with 'full' meaning both).");
+      prm.declare_entry("Wedge", "0, 0, 60, 1", Patterns::List(Patterns::Double(), 4, 4),
+                        "apex x, apex y, apex angle [degrees], height: a wedge "
+                        "pointing down from its top at apex y + height (wedge).");
+      prm.declare_entry("Full wedge", "false", Patterns::Bool(),
+                        "Both halves of the wedge (false: only the half named by Half).");
+      prm.declare_entry("Band", "0, 0, 1, 0, 0.1", Patterns::List(Patterns::Double(), 5, 5),
+                        "x0, y0, x1, y1, thickness: a band below the line from "
+                        "(x0, y0) to (x1, y1) (to the right of the direction) (band).");
       prm.declare_entry("Vertices", "", Patterns::Anything(),
                         "Polygon vertices 'x0,y0; x1,y1; ...' (counter-clockwise or clockwise).");
       prm.declare_entry("Trapezoid", "0, 0, 1, 1, 90, 90",
                         Patterns::List(Patterns::Double(), 6, 6),
                         "x_left, y_base, base length, thickness, left and right "
                         "end-face angles to the base [degrees] (trapezoid).");
-      prm.declare_entry("Points per cell", "2", Patterns::Integer(1, 8),
-                        "Material points per cell and direction.");
+      prm.declare_entry("Points per cell", "0", Patterns::Integer(0, 8),
+                        "Material points per cell and direction (0 = 2 for "
+                        "deformable bodies, 4 for rigid ones).");
       prm.declare_entry("Initial velocity", "0; 0", Patterns::Anything(),
                         "vx; vy as functions of x, y (deal.II FunctionParser, "
-                        "constants pi and e).");
+                        "constant pi).");
+      prm.declare_entry("Velocity function", "0; 0", Patterns::Anything(),
+                        "Rigid bodies: vx; vy as functions of time t (FunctionParser).");
+      prm.declare_entry("Contact normal", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
+                        "Rigid bodies: prescribed contact normal pointing out of the "
+                        "body (0, 0 = from the nodal mass gradient).");
+      prm.declare_entry("Reaction normalisation", "0, 1, 1",
+                        Patterns::List(Patterns::Double(0), 3, 3),
+                        "Rigid bodies: s_u, L and a symmetry factor for N = F/(s_u L) "
+                        "x factor in series.csv (s_u = 0: not written).");
       prm.declare_entry("Initial stress", "0, 0, 0, 0",
                         Patterns::List(Patterns::Double(), 4, 4),
                         "sxx, syy, sxy, szz [Pa], tension positive "
                         "(geostatic stress replaces it where enabled).");
+      prm.leave_subsection();
+    }
+
+    void declare_contact_pair(ParameterHandler &prm, const std::string &name)
+    {
+      prm.enter_subsection(name);
+      prm.declare_entry("Soil material", "", Patterns::Anything(),
+                        "The deformable material of the pair.");
+      prm.declare_entry("Rigid body", "", Patterns::Anything(),
+                        "The rigid body of the pair (the stiffer material).");
+      prm.declare_entry("Tangential", "smooth",
+                        Patterns::Selection("smooth|Coulomb|maximum shear"),
+                        "smooth: no tangential correction; Coulomb: friction mu; "
+                        "maximum shear: tau_max at the rigid body's boundary nodes.");
+      prm.declare_entry("Friction coefficient", "0", Patterns::Double(0), "Coulomb mu.");
+      prm.declare_entry("Adhesion factor", "1", Patterns::Double(0),
+                        "alpha: tau_max = alpha s_u (maximum shear).");
+      prm.declare_entry("Maximum shear stress", "0", Patterns::Double(0),
+                        "A given tau_max [Pa] instead of alpha s_u (0 = use alpha s_u).");
+      prm.declare_entry("Penalty", "true", Patterns::Bool(),
+                        "Penalty factor f_p = (1 - min(s', h)/h)^K on the normal "
+                        "correction (false: plain Bardenhagen contact).");
+      prm.declare_entry("Penalty power", "6", Patterns::Double(0), "K.");
+      prm.declare_entry("Boundary node mass threshold", "0.51", Patterns::Double(0, 1),
+                        "Boundary nodes of the rigid body: nodal mass below this "
+                        "fraction of rho h^2.");
+      prm.declare_entry("No separation", "false", Patterns::Bool(),
+                        "Hold the normal constraint both ways (slide on a seabed).");
+      prm.leave_subsection();
+    }
+
+    void declare_result(ParameterHandler &prm, const std::string &name)
+    {
+      prm.enter_subsection(name);
+      prm.declare_entry("Column", "", Patterns::Anything(), "A series.csv column.");
+      prm.declare_entry("Kind", "mean", Patterns::Selection("mean|final|peak|min|std_over_mean"),
+                        "Statistic over the rows in the window.");
+      prm.declare_entry("Window column", "", Patterns::Anything(),
+                        "Column that selects the rows (empty = all rows).");
+      prm.declare_entry("Window", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
+                        "From, to: rows whose window column value lies between them.");
+      prm.declare_entry("Scale", "1", Patterns::Double(), "Multiply the column by this.");
       prm.leave_subsection();
     }
 
@@ -201,10 +267,15 @@ namespace geompm
       prm.leave_subsection();
     }
 
-    void declare_all(ParameterHandler &              prm,
-                     const std::vector<std::string> &materials,
-                     const std::vector<std::string> &bodies)
+    struct SectionNames
     {
+      std::vector<std::string> materials, bodies, contacts, results;
+    };
+
+    void declare_all(ParameterHandler &prm, const SectionNames &names)
+    {
+      const auto &materials = names.materials;
+      const auto &bodies    = names.bodies;
       prm.declare_entry("Scene name", "scene", Patterns::Anything(),
                         "Name used in the summary and the default output folder.");
       prm.declare_entry("Solver", "MPM", Patterns::Selection("MPM|FE|both"),
@@ -224,6 +295,18 @@ namespace geompm
                         "Body names; each has a subsection of its own.");
       for (const auto &b : bodies)
         declare_body(prm, b);
+      prm.leave_subsection();
+      prm.enter_subsection("Contact");
+      prm.declare_entry("Pairs", "", Patterns::List(Patterns::Anything()),
+                        "Geo-contact pair names; each has a subsection of its own.");
+      for (const auto &c : names.contacts)
+        declare_contact_pair(prm, c);
+      prm.leave_subsection();
+      prm.enter_subsection("Results");
+      prm.declare_entry("Names", "", Patterns::List(Patterns::Anything()),
+                        "Named results written to summary.json; each has a subsection.");
+      for (const auto &r : names.results)
+        declare_result(prm, r);
       prm.leave_subsection();
       declare_output(prm);
     }
@@ -278,11 +361,10 @@ namespace geompm
         prm.leave_subsection();
     }
 
-    std::pair<std::vector<std::string>, std::vector<std::string>>
-    section_names(const std::string &file, const std::vector<std::string> &overrides)
+    SectionNames section_names(const std::string &file, const std::vector<std::string> &overrides)
     {
       ParameterHandler prm;
-      declare_all(prm, {}, {});
+      declare_all(prm, {});
       try
         {
           prm.parse_input(file, "", /*skip_undefined=*/true);
@@ -291,16 +373,21 @@ namespace geompm
         {
           throw InputError("error in " + file + ": " + user_part(e));
         }
+      const std::vector<std::pair<std::string, std::string>> lists = {
+        {"Materials", "Names"}, {"Bodies", "Names"}, {"Contact", "Pairs"}, {"Results", "Names"}};
       for (const auto &o : overrides)
-        if (o.rfind("Materials/Names=", 0) == 0 || o.rfind("Bodies/Names=", 0) == 0)
-          apply_override(prm, o);
-      prm.enter_subsection("Materials");
-      auto m = names(prm.get("Names"));
-      prm.leave_subsection();
-      prm.enter_subsection("Bodies");
-      auto b = names(prm.get("Names"));
-      prm.leave_subsection();
-      return {m, b};
+        for (const auto &[sec, entry] : lists)
+          if (o.rfind(sec + "/" + entry + "=", 0) == 0)
+            apply_override(prm, o);
+      SectionNames n;
+      std::vector<std::string> *targets[] = {&n.materials, &n.bodies, &n.contacts, &n.results};
+      for (unsigned i = 0; i < lists.size(); ++i)
+        {
+          prm.enter_subsection(lists[i].first);
+          *targets[i] = names(prm.get(lists[i].second));
+          prm.leave_subsection();
+        }
+      return n;
     }
 
     BoundaryType boundary_type(const std::string &s)
@@ -335,10 +422,10 @@ namespace geompm
     }
 
     // ------------------------------------------------------------------ parse
-    Scene parse(ParameterHandler &prm, const Context &ctx,
-                const std::vector<std::string> &material_names,
-                const std::vector<std::string> &body_names)
+    Scene parse(ParameterHandler &prm, const Context &ctx, const SectionNames &section)
     {
+      const auto &material_names = section.materials;
+      const auto &body_names     = section.bodies;
       Scene scene;
       scene.parameter_file = ctx.file;
       scene.name           = prm.get("Scene name");
@@ -401,15 +488,17 @@ namespace geompm
           prm.enter_subsection(name);
           MaterialSpec m;
           m.name = name;
-          m.type = prm.get("Type") == "von Mises" ? MaterialType::von_mises :
-                                                    MaterialType::elastic;
+          const std::string type = prm.get("Type");
+          m.type = type == "von Mises" ? MaterialType::von_mises :
+                   type == "rigid"     ? MaterialType::rigid :
+                                         MaterialType::elastic;
           m.density       = prm.get_double("Density");
           m.poisson_ratio = prm.get_double("Poisson's ratio");
           const double E  = prm.get_double("Young's modulus");
           const double G  = prm.get_double("Shear modulus");
           if (!(m.density > 0))
             ctx.fail(where + "Density", "expected a positive density");
-          if ((E > 0) == (G > 0))
+          if (m.type != MaterialType::rigid && (E > 0) == (G > 0))
             ctx.fail(where + "Young's modulus",
                      "give exactly one of 'Young's modulus' and 'Shear modulus' (> 0)");
           if (m.poisson_ratio >= 0.5)
@@ -481,6 +570,46 @@ namespace geompm
                                                "negative length");
               b.outline = {{{xl, yb}}, {{xl + L, yb}}, {{xl + L - dr, yb + H}}, {{xl + dl, yb + H}}};
             }
+          else if (b.shape == "half-circle")
+            {
+              const auto c = doubles(prm.get("Center"));
+              b.center     = {{c[0], c[1]}};
+              b.radius     = prm.get_double("Radius");
+              b.half       = prm.get("Half");
+              if (!(b.radius > 0))
+                ctx.fail(where + "Radius", "zero size; expected a positive radius");
+            }
+          else if (b.shape == "wedge")
+            {
+              const auto   w  = doubles(prm.get("Wedge"));
+              const double pi = 3.14159265358979323846;
+              if (!(w[2] > 0 && w[2] < 180))
+                ctx.fail(where + "Wedge", "the apex angle must be in (0, 180) degrees");
+              if (!(w[3] > 0))
+                ctx.fail(where + "Wedge", "zero size; expected a positive height");
+              const double half_width = w[3] * std::tan(0.5 * w[2] * pi / 180.);
+              const double ax = w[0], ay = w[1], top = w[1] + w[3];
+              const bool   full = prm.get_bool("Full wedge");
+              const std::string side = prm.get("Half");
+              if (full)
+                b.outline = {{{ax, ay}}, {{ax + half_width, top}}, {{ax - half_width, top}}};
+              else if (side == "left")
+                b.outline = {{{ax, ay}}, {{ax, top}}, {{ax - half_width, top}}};
+              else
+                b.outline = {{{ax, ay}}, {{ax + half_width, top}}, {{ax, top}}};
+            }
+          else if (b.shape == "band")
+            {
+              const auto   v = doubles(prm.get("Band"));
+              const double dx = v[2] - v[0], dy = v[3] - v[1], len = std::hypot(dx, dy);
+              if (!(len > 0 && v[4] > 0))
+                ctx.fail(where + "Band", "zero size; expected two distinct points and a "
+                                          "positive thickness");
+              // normal to the right of the direction (below a left-to-right line)
+              const double nx = dy / len * v[4], ny = -dx / len * v[4];
+              b.outline = {{{v[0], v[1]}}, {{v[2], v[3]}}, {{v[2] + nx, v[3] + ny}},
+                           {{v[0] + nx, v[1] + ny}}};
+            }
           else // polygon
             {
               const auto pts = dealii::Utilities::split_string_list(prm.get("Vertices"), ';');
@@ -513,7 +642,13 @@ namespace geompm
               s << "the body [" << bb[0] << ", " << bb[2] << "] x [" << bb[1] << ", " << bb[3]
                 << "] lies (partly) outside the grid [" << gx0 << ", " << gx1 << "] x ["
                 << gy0 << ", " << gy1 << "]; expected a body inside the grid";
-              ctx.fail(where + b.shape, s.str());
+              const std::string entry = b.shape == "rectangle"   ? "Rectangle" :
+                                        b.shape == "trapezoid"   ? "Trapezoid" :
+                                        b.shape == "polygon"     ? "Vertices" :
+                                        b.shape == "wedge"       ? "Wedge" :
+                                        b.shape == "band"        ? "Band" :
+                                                                   "Center";
+              ctx.fail(where + entry, s.str());
             }
           const auto v = dealii::Utilities::split_string_list(prm.get("Initial velocity"), ';');
           if (v.size() != 2)
@@ -535,6 +670,37 @@ namespace geompm
           b.initial_velocity = {{v[0], v[1]}};
           const auto s       = doubles(prm.get("Initial stress"));
           b.initial_stress   = {{s[0], s[1], s[2], s[3]}};
+          b.rigid = scene.materials[b.material_index].type == MaterialType::rigid;
+          if (b.points_per_cell == 0)
+            b.points_per_cell = b.rigid ? 4 : 2;
+          {
+            const auto f = dealii::Utilities::split_string_list(prm.get("Velocity function"), ';');
+            if (f.size() != 2)
+              ctx.fail(where + "Velocity function", "expected two expressions 'vx(t); vy(t)'");
+            try
+              {
+                dealii::FunctionParser<1> fp(2);
+                fp.initialize("t", f[0] + ";" + f[1], {{"pi", 3.14159265358979323846}});
+                (void)fp.value(dealii::Point<1>(0.), 0);
+              }
+            catch (const std::exception &e)
+              {
+                ctx.fail(where + "Velocity function",
+                         "cannot parse '" + prm.get("Velocity function") +
+                           "': expected two FunctionParser expressions in t (" + user_part(e) + ")");
+              }
+            b.velocity_function = {{f[0], f[1]}};
+            const auto n        = doubles(prm.get("Contact normal"));
+            const double len    = std::hypot(n[0], n[1]);
+            b.contact_normal    = len > 0 ? std::array<double, 2>{{n[0] / len, n[1] / len}} :
+                                            std::array<double, 2>{{0., 0.}};
+            const auto r           = doubles(prm.get("Reaction normalisation"));
+            b.normalising_strength = r[0];
+            b.normalising_length   = r[1];
+            b.symmetry_factor      = r[2];
+            if (r[0] > 0 && !(r[1] > 0))
+              ctx.fail(where + "Reaction normalisation", "expected a positive length L");
+          }
           scene.bodies.push_back(b);
           prm.leave_subsection();
         }
@@ -568,6 +734,85 @@ namespace geompm
       }
       prm.leave_subsection();
 
+      prm.enter_subsection("Contact");
+      for (const auto &name : section.contacts)
+        {
+          const std::string where = "Contact/" + name + "/";
+          prm.enter_subsection(name);
+          ContactPairSpec c;
+          c.name                 = name;
+          const std::string soil = prm.get("Soil material");
+          if (!material_index.count(soil) ||
+              scene.materials[material_index[soil]].type == MaterialType::rigid)
+            ctx.fail(where + "Soil material",
+                     "'" + soil + "' is not a deformable material of Materials/Names");
+          c.material              = material_index[soil];
+          const std::string rigid = prm.get("Rigid body");
+          if (!body_index.count(rigid) || !scene.bodies[body_index[rigid]].rigid)
+            ctx.fail(where + "Rigid body",
+                     "'" + rigid + "' is not a body of Bodies/Names with a rigid material");
+          c.rigid_body  = body_index[rigid];
+          const auto t  = prm.get("Tangential");
+          c.law         = t == "Coulomb"       ? TangentialLaw::coulomb :
+                          t == "maximum shear" ? TangentialLaw::maximum_shear :
+                                                 TangentialLaw::smooth;
+          c.friction_coefficient = prm.get_double("Friction coefficient");
+          c.adhesion_factor      = prm.get_double("Adhesion factor");
+          c.maximum_shear_stress = prm.get_double("Maximum shear stress");
+          c.penalty              = prm.get_bool("Penalty");
+          c.penalty_power        = prm.get_double("Penalty power");
+          c.boundary_threshold   = prm.get_double("Boundary node mass threshold");
+          c.no_separation        = prm.get_bool("No separation");
+          if (c.law == TangentialLaw::maximum_shear && c.maximum_shear_stress == 0 &&
+              scene.materials[c.material].shear_strength <= 0)
+            ctx.fail(where + "Maximum shear stress",
+                     "the soil has no s_u; give a maximum shear stress");
+          for (const auto &other : scene.contacts)
+            if (other.material == c.material && other.rigid_body == c.rigid_body)
+              ctx.fail(where + "Rigid body", "pair '" + other.name + "' already joins " + soil +
+                                               " and " + rigid);
+          scene.contacts.push_back(c);
+          prm.leave_subsection();
+        }
+      prm.leave_subsection();
+      // every deformable material meets every rigid body through a pair
+      for (const auto &b : scene.bodies)
+        if (b.rigid)
+          for (unsigned m = 0; m < scene.materials.size(); ++m)
+            {
+              if (scene.materials[m].type == MaterialType::rigid)
+                continue;
+              bool used = false, found = false;
+              for (const auto &o : scene.bodies)
+                used = used || (!o.rigid && o.material_index == m);
+              for (const auto &c : scene.contacts)
+                found = found || (c.material == m && scene.bodies[c.rigid_body].name == b.name);
+              if (used && !found)
+                ctx.fail("Contact/Pairs", "no contact pair joins material '" +
+                                            scene.materials[m].name + "' and rigid body '" +
+                                            b.name + "'; expected one for each such combination");
+            }
+
+      prm.enter_subsection("Results");
+      for (const auto &name : section.results)
+        {
+          prm.enter_subsection(name);
+          ResultSpec r;
+          r.name          = name;
+          r.column        = prm.get("Column");
+          r.kind          = prm.get("Kind");
+          r.window_column = prm.get("Window column");
+          const auto w    = doubles(prm.get("Window"));
+          r.window_from   = std::min(w[0], w[1]);
+          r.window_to     = std::max(w[0], w[1]);
+          r.scale         = prm.get_double("Scale");
+          if (r.column.empty())
+            ctx.fail("Results/" + name + "/Column", "expected a series.csv column name");
+          scene.results.push_back(r);
+          prm.leave_subsection();
+        }
+      prm.leave_subsection();
+
       prm.enter_subsection("Output");
       scene.output.directory          = prm.get("Directory");
       scene.output.series_interval    = prm.get_double("Series interval");
@@ -597,9 +842,9 @@ namespace geompm
         throw InputError("cannot open parameter file '" + file +
                          "'; expected a readable .prm file");
     }
-    const auto [material_names, body_names] = section_names(file, overrides);
-    ParameterHandler prm;
-    declare_all(prm, material_names, body_names);
+    const SectionNames names = section_names(file, overrides);
+    ParameterHandler   prm;
+    declare_all(prm, names);
     try
       {
         prm.parse_input(file, "", /*skip_undefined=*/false);
@@ -613,7 +858,7 @@ namespace geompm
     const Context ctx{file};
     try
       {
-        return parse(prm, ctx, material_names, body_names);
+        return parse(prm, ctx, names);
       }
     catch (const InputError &)
       {
@@ -631,18 +876,23 @@ namespace geompm
     ParameterHandler prm;
     if (file.empty())
       {
-        declare_all(prm, {"material"}, {"body"});
+        declare_all(prm, {{"material"}, {"body"}, {"pair"}, {"result"}});
         prm.enter_subsection("Materials");
         prm.set("Names", "material");
         prm.leave_subsection();
         prm.enter_subsection("Bodies");
         prm.set("Names", "body");
         prm.leave_subsection();
+        prm.enter_subsection("Contact");
+        prm.set("Pairs", "pair");
+        prm.leave_subsection();
+        prm.enter_subsection("Results");
+        prm.set("Names", "result");
+        prm.leave_subsection();
       }
     else
       {
-        const auto [m, b] = section_names(file, overrides);
-        declare_all(prm, m, b);
+        declare_all(prm, section_names(file, overrides));
         try
           {
             prm.parse_input(file, "", false);

@@ -4,11 +4,13 @@
 #include <deal.II/base/function_parser.h>
 
 #include <cmath>
+#include <memory>
 
 namespace geompm
 {
   std::vector<SeededPoint> seed_body(const BodySpec &body, const GridSpec &grid,
-                                     const std::string &parameter_file)
+                                     const std::string &parameter_file,
+                                     const std::vector<const BodySpec *> &holes)
   {
     const double h   = grid.cell_size;
     const auto   bb  = body.bounding_box();
@@ -34,6 +36,11 @@ namespace geompm
               const double y = grid.origin[1] + (j + (b + 0.5) / ppc) * h;
               if (!body.contains(x, y))
                 continue;
+              bool in_hole = false;
+              for (const auto *h : holes)
+                in_hole = in_hole || h->contains(x, y);
+              if (in_hole)
+                continue;
               const dealii::Point<2> p(x, y);
               const double           vx = velocity.value(p, 0), vy = velocity.value(p, 1);
               if (!std::isfinite(vx) || !std::isfinite(vy))
@@ -47,5 +54,16 @@ namespace geompm
                        "': the body holds no material point (smaller than a point spacing "
                        "of h/ppc = " + std::to_string(h / ppc) + " m?); expected a larger body");
     return points;
+  }
+
+  std::function<std::array<double, 2>(double)> rigid_body_velocity(const BodySpec &body)
+  {
+    auto f = std::make_shared<dealii::FunctionParser<1>>(2);
+    f->initialize("t", body.velocity_function[0] + ";" + body.velocity_function[1],
+                  {{"pi", 3.14159265358979323846}});
+    return [f](const double t) {
+      const dealii::Point<1> p(t);
+      return std::array<double, 2>{{f->value(p, 0), f->value(p, 1)}};
+    };
   }
 } // namespace geompm

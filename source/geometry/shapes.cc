@@ -8,8 +8,19 @@ namespace geompm
   std::array<double, 4> BodySpec::bounding_box() const
   {
     if (outline.empty())
-      return {{center[0] - radius, center[1] - radius, center[0] + radius,
-               center[1] + radius}};
+      {
+        std::array<double, 4> bb = {{center[0] - radius, center[1] - radius,
+                                     center[0] + radius, center[1] + radius}};
+        if (half == "right")
+          bb[0] = center[0];
+        else if (half == "left")
+          bb[2] = center[0];
+        else if (half == "top")
+          bb[1] = center[1];
+        else if (half == "bottom")
+          bb[3] = center[1];
+        return bb;
+      }
     std::array<double, 4> bb = {{std::numeric_limits<double>::max(),
                                  std::numeric_limits<double>::max(),
                                  -std::numeric_limits<double>::max(),
@@ -27,8 +38,13 @@ namespace geompm
   bool BodySpec::contains(const double x, const double y) const
   {
     if (outline.empty())
-      return (x - center[0]) * (x - center[0]) + (y - center[1]) * (y - center[1]) <
-             radius * radius;
+      {
+        if ((half == "right" && x < center[0]) || (half == "left" && x > center[0]) ||
+            (half == "top" && y < center[1]) || (half == "bottom" && y > center[1]))
+          return false;
+        return (x - center[0]) * (x - center[0]) + (y - center[1]) * (y - center[1]) <
+               radius * radius;
+      }
     // Even-odd ray casting.
     bool inside = false;
     for (std::size_t i = 0, j = outline.size() - 1; i < outline.size(); j = i++)

@@ -1,6 +1,7 @@
 #include <geompm/base/scene_reader.h>
 #include <geompm/geometry/seeding.h>
 #include <geompm/io/output.h>
+#include <geompm/io/results.h>
 #include <geompm/mpm/background_grid.h>
 #include <geompm/mpm/mpm_solver.h>
 #include <geompm/mpm/shape_functions.h>
@@ -39,6 +40,7 @@ namespace geompm
     double       next_series = 0, next_snapshot = 0;
     unsigned     snapshot_count = 0;
     double       last_series_time = -1, last_snapshot_time = -1;
+    std::vector<std::vector<double>> rows; ///< series.csv in memory, for the results
   };
 
   namespace
@@ -83,7 +85,14 @@ namespace geompm
     ny_           = g.n_cells[1];
     row_          = nx_ + 3;
     nodes_per_field_ = row_ * (ny_ + 3);
-    n_fields_        = materials_.size();
+    // one nodal field per deformable material; rigid bodies have their own
+    // compact nodal arrays (RigidBody)
+    n_fields_ = 0;
+    field_of_material_.assign(materials_.size(), 0);
+    for (unsigned m = 0; m < materials_.size(); ++m)
+      if (materials_.spec(m).type != MaterialType::rigid)
+        field_of_material_[m] = n_fields_++;
+    n_fields_ = std::max(1u, n_fields_);
     inv_h_           = 1. / g.cell_size;
     nodes_.assign(std::size_t(nodes_per_field_) * n_fields_ * node_stride, 0.);
     thread_nodes_.resize(n_threads_);
@@ -105,6 +114,10 @@ namespace geompm
     std::set<std::string> geostatic_bodies(scene_.geostatic.bodies.begin(),
                                            scene_.geostatic.bodies.end());
     double min_mass = std::numeric_limits<double>::max();
+    std::vector<const BodySpec *> holes;
+    for (const auto &body : scene_.bodies)
+      if (body.rigid)
+        holes.push_back(&body);
     for (unsigned b = 0; b < scene_.bodies.size(); ++b)
       {
         const auto &body = scene_.bodies[b];
@@ -113,11 +126,33 @@ namespace geompm
         lp_of_body_.push_back(0.5 / body.points_per_cell);
         const double V = spacing * spacing;
         const double m = mat.density * scene_.mpm.density_scaling * V;
+        if (body.rigid)
+          {
+            RigidBody r;
+            r.body     = b;
+            r.velocity = rigid_body_velocity(body);
+            r.density  = mat.density;
+            r.lp       = 0.5 / body.points_per_cell;
+            r.mass.assign(nodes_per_field_, 0.);
+            r.grad_x.assign(nodes_per_field_, 0.);
+            r.grad_y.assign(nodes_per_field_, 0.);
+            r.dist.assign(nodes_per_field_, std::numeric_limits<double>::max());
+            r.v = r.velocity(0.);
+            for (const auto &sp : seed_body(body, g, scene_.parameter_file))
+              {
+                rigid_points_.x.push_back(sp.x);
+                rigid_points_.y.push_back(sp.y);
+                rigid_points_.mass.push_back(mat.density * V);
+                rigid_points_.body.push_back(static_cast<std::uint16_t>(rigid_.size()));
+              }
+            rigid_.push_back(std::move(r));
+            continue;
+          }
         min_mass       = std::min(min_mass, m);
         const bool geostatic =
           scene_.geostatic.enabled &&
           (geostatic_bodies.empty() || geostatic_bodies.count(body.name));
-        for (const auto &sp : seed_body(body, g, scene_.parameter_file))
+        for (const auto &sp : seed_body(body, g, scene_.parameter_file, holes))
           {
             points_.push_back(sp.x, sp.y, m, V, body.material_index, b, history, force);
             const std::size_t i = points_.size() - 1;
@@ -155,7 +190,8 @@ namespace geompm
               continue;
             const double along  = vertical ? points_.x[i] : points_.y[i];
             const double across = vertical ? points_.y[i] : points_.x[i];
-            const long   key    = std::lround(along / spacing);
+            const double o      = vertical ? scene_.grid.origin[0] : scene_.grid.origin[1];
+            const long   key    = static_cast<long>(std::floor((along - o) / spacing));
             auto         it     = outer.find(key);
             if (it == outer.end())
               outer[key] = i;
@@ -171,6 +207,9 @@ namespace geompm
           (vertical ? points_.fy : points_.fx)[i] = f;
       }
 
+    if (points_.size() == 0)
+      throw InputError("error in " + scene_.parameter_file +
+                       ": the scene has no deformable body; expected at least one");
     initial_mass_.assign(scene_.bodies.size(), 0.);
     for (std::size_t i = 0; i < points_.size(); ++i)
       initial_mass_[points_.body[i]] += points_.mass[i];
@@ -180,6 +219,8 @@ namespace geompm
       max_signal_speed_ =
         std::max(max_signal_speed_, wave_speed_[points_.material[i]] +
                                       std::hypot(points_.vx[i], points_.vy[i]));
+    for (const auto &r : rigid_)
+      max_signal_speed_ = std::max(max_signal_speed_, max_wave_speed() + std::hypot(r.v[0], r.v[1]));
     sort_points();
     const auto t0   = totals();
     initial_energy_ = t0.kinetic + t0.elastic;
@@ -253,7 +294,7 @@ namespace geompm
           const double lp = lp_of_body_[P.body[p]];
           const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, lp, Sx, dSx);
           const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, lp, Sy, dSy);
-          const std::size_t base = std::size_t(P.material[p]) * nodes_per_field_ +
+          const std::size_t base = std::size_t(field_of_material_[P.material[p]]) * nodes_per_field_ +
                                    std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
           const double m = P.mass[p], mvx = m * P.vx[p], mvy = m * P.vy[p];
           const double mt  = m * inv_scale;
@@ -434,7 +475,7 @@ namespace geompm
           const double lp = lp_of_body_[P.body[p]];
           const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, lp, Sx, dSx);
           const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, lp, Sy, dSy);
-          const std::size_t base = std::size_t(P.material[p]) * nodes_per_field_ +
+          const std::size_t base = std::size_t(field_of_material_[P.material[p]]) * nodes_per_field_ +
                                    std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
           const double mvx = P.mass[p] * P.vx[p], mvy = P.mass[p] * P.vy[p];
           for (int j = 0; j < S; ++j)
@@ -489,6 +530,9 @@ namespace geompm
     const double inv_scale = 1. / scene_.mpm.density_scaling;
     const double flip      = scene_.mpm.flip_fraction, pic = 1. - flip;
     const double slack     = 0.5 * scene_.grid.cell_size; // ghost layer
+    bool         free_face_[4];
+    for (unsigned f = 0; f < 4; ++f)
+      free_face_[f] = scene_.grid.boundary[f] == BoundaryType::free;
     auto &       P         = points_;
     double *     pxi       = P.xi.empty() ? nullptr : P.xi.data();
     const double *pfx = P.fx.empty() ? nullptr : P.fx.data();
@@ -506,7 +550,7 @@ namespace geompm
           const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, lp, Sx, dSx);
           const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, lp, Sy, dSy);
           const unsigned mat = P.material[p];
-          const std::size_t base = std::size_t(mat) * nodes_per_field_ +
+          const std::size_t base = std::size_t(field_of_material_[mat]) * nodes_per_field_ +
                                    std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
           double vpx = 0, vpy = 0, dvx = 0, dvy = 0, L[4] = {0, 0, 0, 0};
           for (int j = 0; j < S; ++j)
@@ -579,17 +623,28 @@ namespace geompm
           st.max_signal = std::max(st.max_signal, wave_speed_[mat] + std::sqrt(vx * vx + vy * vy));
           if (!std::isfinite(x + y + vx + vy + V + s[0] + s[1] + s[2] + s[3]))
             st.bad = true;
+          // past a free boundary: deleted after this pass; beyond the ghost
+          // layer of a fixed or slip boundary: the run stops
           if (x < x0 || x > xmax || y < y0 || y > ymax)
             {
-              st.lost = true;
-              if (x < x0 - slack || x > xmax + slack || y < y0 - slack || y > ymax + slack)
-                st.wall = true;
+              const bool out[4] = {x < x0, x > xmax, y < y0, y > ymax};
+              const bool far[4] = {x < x0 - slack, x > xmax + slack, y < y0 - slack,
+                                   y > ymax + slack};
+              for (unsigned f = 0; f < 4; ++f)
+                {
+                  if (out[f] && free_face_[f])
+                    st.lost = true;
+                  if (far[f] && !free_face_[f])
+                    st.wall = true;
+                }
             }
         }
       stats[k] = st;
     });
 
     max_signal_speed_ = 0;
+    for (const auto &r : rigid_)
+      max_signal_speed_ = std::max(max_signal_speed_, max_wave_speed() + std::hypot(r.v[0], r.v[1]));
     for (const auto &st : stats)
       {
         max_signal_speed_ = std::max(max_signal_speed_, st.max_signal);
@@ -622,10 +677,16 @@ namespace geompm
       sort_points();
 
     const bool gimp = scene_.mpm.shape_functions == ShapeFunctionType::gimp;
+    for (auto &r : rigid_)
+      r.v = r.velocity(time_ + 0.5 * dt);
     gimp ? points_to_grid<GimpShape>() : points_to_grid<LinearShape>();
+    if (!rigid_.empty())
+      gimp ? rigid_points_to_grid<GimpShape>() : rigid_points_to_grid<LinearShape>();
     integrate_grid(dt);
     if (n_fields_ > 1)
       contact_between_fields();
+    if (!rigid_.empty())
+      geo_contact(dt);
     apply_boundary_conditions();
     finish_grid_update();
     if (scene_.mpm.musl)
@@ -646,6 +707,7 @@ namespace geompm
     else
       gimp ? grid_to_points<GimpShape, g2p_full>(dt) : grid_to_points<LinearShape, g2p_full>(dt);
 
+    move_rigid_bodies(dt);
     point_updates_ += double(points_.size());
     time_ += dt;
     dt_ = dt;
@@ -665,14 +727,17 @@ namespace geompm
         for (std::size_t p = 0; p < points_.size(); ++p)
           {
             const double x = points_.x[p], y = points_.y[p];
-            if (x < x0 - slack || x > scene_.grid.x_max() + slack || y < y0 - slack ||
-                y > scene_.grid.y_max() + slack)
+            const auto &bc = scene_.grid.boundary;
+            if ((x < x0 - slack && bc[0] != BoundaryType::free) ||
+                (x > scene_.grid.x_max() + slack && bc[1] != BoundaryType::free) ||
+                (y < y0 - slack && bc[2] != BoundaryType::free) ||
+                (y > scene_.grid.y_max() + slack && bc[3] != BoundaryType::free))
               {
                 std::ostringstream s;
                 s << "step " << step_ << ", point " << points_.id[p] << " of body '"
                   << scene_.bodies[points_.body[p]].name << "' at (" << x << ", " << y
-                  << "): the point left the grid through a fixed or slip boundary "
-                     "(enlarge the grid or make that boundary free)";
+                  << "): the point left the grid (enlarge the grid, or make that boundary "
+                     "free so that points crossing it are deleted)";
                 throw Instability(s.str());
               }
           }
@@ -720,7 +785,8 @@ namespace geompm
     t.plastic_work  = plastic_work_;
     t.gravity_work  = gravity_work_;
     t.external_work = external_work_;
-    const double E  = t.kinetic + t.elastic + t.plastic_work;
+    t.interface_dissipation = interface_dissipation_;
+    const double E  = t.kinetic + t.elastic + t.plastic_work + t.interface_dissipation;
     const double W  = t.gravity_work + t.external_work;
     const double scale = std::max({std::abs(initial_energy_), std::abs(W), std::abs(E), 1e-300});
     t.balance_error = (E - W - initial_energy_) / scale;
@@ -745,9 +811,18 @@ namespace geompm
                                   "momentum_y", "kinetic_energy", "elastic_energy",
                                   "plastic_work", "gravity_work", "external_work",
                                   "energy_balance_error"};
+    c.insert(c.begin() + 12, "interface_dissipation");
     for (const auto &b : scene_.bodies)
-      for (const char *q : {"_disp_x", "_disp_y", "_vel_x", "_vel_y"})
-        c.push_back(b.name + q);
+      {
+        for (const char *q : {"_disp_x", "_disp_y", "_vel_x", "_vel_y"})
+          c.push_back(b.name + q);
+        if (b.rigid)
+          for (const char *q : {"_Fx", "_Fy"})
+            c.push_back(b.name + q);
+        if (b.rigid && b.normalising_strength > 0)
+          for (const char *q : {"_Nx", "_Ny"})
+            c.push_back(b.name + q);
+      }
     return c;
   }
 
@@ -760,7 +835,7 @@ namespace geompm
     std::vector<double> row = {time_, double(step_), dt_, double(points_.size()), t.mass,
                                t.momentum_x, t.momentum_y, t.kinetic, t.elastic,
                                t.plastic_work, t.gravity_work, t.external_work,
-                               t.balance_error};
+                               t.interface_dissipation, t.balance_error};
     const unsigned nb = scene_.bodies.size();
     std::vector<double> m(nb, 0), ux(nb, 0), uy(nb, 0), px(nb, 0), py(nb, 0);
     const auto &P = points_;
@@ -773,13 +848,35 @@ namespace geompm
         px[b] += P.mass[p] * P.vx[p];
         py[b] += P.mass[p] * P.vy[p];
       }
+    unsigned r = 0;
     for (unsigned b = 0; b < nb; ++b)
       {
+        const auto &body = scene_.bodies[b];
+        if (body.rigid)
+          {
+            auto &R = rigid_[r++];
+            // mean reaction over the interval since the last row
+            const double fx = R.impulse_time > 0 ? R.impulse[0] / R.impulse_time : 0.;
+            const double fy = R.impulse_time > 0 ? R.impulse[1] / R.impulse_time : 0.;
+            R.impulse      = {{0., 0.}};
+            R.impulse_time = 0;
+            for (double v : {R.displacement[0], R.displacement[1], R.v[0], R.v[1], fx, fy})
+              row.push_back(v);
+            if (body.normalising_strength > 0)
+              {
+                const double k =
+                  body.symmetry_factor / (body.normalising_strength * body.normalising_length);
+                row.push_back(fx * k);
+                row.push_back(fy * k);
+              }
+            continue;
+          }
         const double inv = m[b] > 0 ? 1. / m[b] : 0.;
         for (double v : {ux[b] * inv, uy[b] * inv, px[b] * inv, py[b] * inv})
           row.push_back(v);
       }
     output_->series.write_row(row);
+    output_->rows.push_back(row);
   }
 
   void MpmSolver::write_snapshot()
@@ -861,15 +958,20 @@ namespace geompm
     const auto cols = series_columns();
     const auto t    = totals();
     JsonObject r;
+    r.add("final_interface_dissipation", t.interface_dissipation);
     r.add("final_kinetic_energy", t.kinetic)
       .add("final_elastic_energy", t.elastic)
       .add("final_plastic_work", t.plastic_work)
       .add("final_gravity_work", t.gravity_work)
+      .add("final_external_work", t.external_work)
       .add("final_energy_balance_error", t.balance_error)
       .add("final_momentum_x", t.momentum_x)
       .add("final_momentum_y", t.momentum_y)
       .add("final_mass", t.mass);
+    for (const auto &spec : scene_.results)
+      r.add(spec.name, named_result(spec, cols, output_->rows));
     j.add("results", r);
+    j.add("rigid_points", rigid_points_.x.size());
     j.write(output_->dir + "/summary.json");
   }
 
@@ -887,6 +989,11 @@ namespace geompm
       prm << scene_.used_parameters;
     }
     initialise();
+    for (const auto &r : rigid_)
+      if (scene_.mpm.reference_velocity == 0)
+        reference_from_rigid_ = std::max(reference_from_rigid_, std::hypot(r.v[0], r.v[1]));
+    if (reference_from_rigid_ > 0)
+      scene_.mpm.reference_velocity = reference_from_rigid_;
     if (scene_.mpm.reference_velocity == 0)
       for (std::size_t p = 0; p < points_.size(); ++p)
         scene_.mpm.reference_velocity =

@@ -35,7 +35,16 @@ namespace geompm
   enum class MaterialType
   {
     elastic,
-    von_mises
+    von_mises,
+    rigid ///< carries no stress; its bodies move with a prescribed velocity
+  };
+
+  /// Tangential law of a Geo-contact pair (SPEC 3).
+  enum class TangentialLaw
+  {
+    smooth,
+    coulomb,
+    maximum_shear
   };
 
   struct MaterialSpec
@@ -70,6 +79,16 @@ namespace geompm
     std::vector<std::array<double, 2>> outline;
     std::array<double, 2>              center = {{0, 0}};
     double                             radius = 0;
+    /// half-circle: the kept half, "right" (x >= cx), "left", "top", "bottom"
+    std::string half;
+    bool        rigid = false;
+    /// Rigid body velocity: two deal.II FunctionParser expressions in t.
+    std::array<std::string, 2> velocity_function = {{"0", "0"}};
+    /// Prescribed contact normal (out of the rigid body); zero = from the
+    /// mass gradient.
+    std::array<double, 2> contact_normal = {{0, 0}};
+    /// Reaction normalisation N = F / (s_u L) * factor (s_u = 0: none).
+    double normalising_strength = 0, normalising_length = 1, symmetry_factor = 1;
     unsigned                           points_per_cell = 2;
     /// Two deal.II FunctionParser expressions in x, y.
     std::array<std::string, 2> initial_velocity = {{"0", "0"}};
@@ -129,6 +148,32 @@ namespace geompm
     double pressure = 0;
   };
 
+  /// One Geo-contact pair: a deformable material against a rigid body.
+  struct ContactPairSpec
+  {
+    std::string   name;
+    unsigned      material   = 0; ///< the soil (deformable) material
+    unsigned      rigid_body = 0; ///< index into Scene::bodies
+    TangentialLaw law        = TangentialLaw::smooth;
+    double        friction_coefficient = 0;  ///< Coulomb mu
+    double        adhesion_factor      = 1;  ///< alpha: tau_max = alpha s_u
+    double        maximum_shear_stress = 0;  ///< given tau_max (0: alpha s_u)
+    bool          penalty              = true;
+    double        penalty_power        = 6;  ///< K
+    double        boundary_threshold   = 0.51;
+    bool          no_separation        = false;
+  };
+
+  /// A named result: a statistic of a series.csv column, optionally over a
+  /// window of another column's values.
+  struct ResultSpec
+  {
+    std::string name, column, kind; ///< kind: mean | final | peak | min | std_over_mean
+    std::string window_column;      ///< empty: all rows
+    double      window_from = 0, window_to = 0;
+    double      scale = 1;          ///< multiply the column by this first
+  };
+
   struct OutputSpec
   {
     std::string directory;
@@ -152,6 +197,8 @@ namespace geompm
     SurchargeSpec              surcharge;
     std::vector<MaterialSpec>  materials;
     std::vector<BodySpec>      bodies;
+    std::vector<ContactPairSpec> contacts;
+    std::vector<ResultSpec>    results;
     OutputSpec                 output;
     /// The parameters as used (deal.II PRM text), written to the output.
     std::string                used_parameters;

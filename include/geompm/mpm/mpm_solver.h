@@ -9,6 +9,8 @@
 #include <geompm/material/constitutive.h>
 #include <geompm/mpm/point_store.h>
 
+#include <array>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -60,6 +62,7 @@ namespace geompm
       double mass = 0, momentum_x = 0, momentum_y = 0;
       double kinetic = 0, elastic = 0;
       double plastic_work = 0, gravity_work = 0, external_work = 0;
+      double interface_dissipation = 0; ///< friction work at Geo-contact nodes
       double balance_error = 0; ///< (E - W - E0) / max(E0, |W|, E)
     };
     Totals totals() const;
@@ -82,6 +85,14 @@ namespace geompm
     void grid_to_points(double dt);
     template <class Shape>
     void remap_momentum();
+    /// Rigid points to their bodies' nodal arrays: mass, mass gradient and
+    /// the distance s' of each node to the nearest point mapping to it.
+    template <class Shape>
+    void rigid_points_to_grid();
+    /// Geo-contact (SPEC 3) at the nodes a rigid body shares with soil.
+    void geo_contact(double dt);
+    void move_rigid_bodies(double dt);
+    double max_wave_speed() const;
     void check_state();
     [[noreturn]] void report_non_finite() const;
 
@@ -107,6 +118,28 @@ namespace geompm
     double                           tiny_mass_ = 0;
 
     std::vector<double>       lp_of_body_;   // GIMP half-length, cell units
+    std::vector<unsigned>     field_of_material_; // nodal field of a deformable material
+
+    /// A rigid body: prescribed velocity, compact nodal arrays, reaction.
+    struct RigidBody
+    {
+      unsigned                                     body = 0; // index in Scene::bodies
+      std::function<std::array<double, 2>(double)> velocity;
+      std::array<double, 2> v = {{0, 0}}, displacement = {{0, 0}};
+      double                density = 0, lp = 0.125;
+      std::vector<double>   mass, grad_x, grad_y, dist; // per node
+      std::size_t           lo = 1, hi = 0;             // touched node range
+      std::array<double, 2> impulse = {{0, 0}};         // reaction since last row
+      double                impulse_time = 0;
+    };
+    std::vector<RigidBody> rigid_;
+    struct RigidPoints
+    {
+      std::vector<double>        x, y, mass;
+      std::vector<std::uint16_t> body; // index into rigid_
+    } rigid_points_;
+    double interface_dissipation_ = 0;
+    double reference_from_rigid_  = 0;
     std::vector<double>       wave_speed_;   // per material
     std::vector<MaterialType> kind_;         // per material
     std::vector<double>       initial_mass_; // per body, for displacement

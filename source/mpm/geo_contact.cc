@@ -1,0 +1,166 @@
+// Rigid bodies and the Geo-contact algorithm (SPEC 2, 3): Bardenhagen's
+// friction contact with the penalty factor of the Geo-contact method and a
+// maximum-shear-stress interface at the rigid body's boundary nodes.
+
+#include <geompm/mpm/mpm_solver.h>
+#include <geompm/mpm/shape_functions.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace geompm
+{
+  double MpmSolver::max_wave_speed() const
+  {
+    double c = 0;
+    for (unsigned m = 0; m < materials_.size(); ++m)
+      if (materials_.spec(m).type != MaterialType::rigid)
+        c = std::max(c, wave_speed_[m]);
+    return c;
+  }
+
+  template <class Shape>
+  void MpmSolver::rigid_points_to_grid()
+  {
+    for (auto &r : rigid_)
+      {
+        for (std::size_t i = r.lo; i <= r.hi && r.lo <= r.hi; ++i)
+          {
+            r.mass[i] = r.grad_x[i] = r.grad_y[i] = 0.;
+            r.dist[i] = std::numeric_limits<double>::max();
+          }
+        r.lo = std::numeric_limits<std::size_t>::max();
+        r.hi = 0;
+      }
+    const double  x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    const double  h  = scene_.grid.cell_size;
+    constexpr int S  = Shape::stencil;
+    double        Sx[S], dSx[S], Sy[S], dSy[S];
+    const auto &  P = rigid_points_;
+    for (std::size_t p = 0; p < P.x.size(); ++p)
+      {
+        auto &       r  = rigid_[P.body[p]];
+        const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, r.lp, Sx, dSx);
+        const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, r.lp, Sy, dSy);
+        if (ix < -1 || iy < -1 || ix + S > int(nx_) + 2 || iy + S > int(ny_) + 2)
+          continue; // a rigid point beyond the ghost layer touches no node
+        const std::size_t base = std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
+        const double      m    = P.mass[p];
+        for (int j = 0; j < S; ++j)
+          for (int i = 0; i < S; ++i)
+            {
+              const double w = Sx[i] * Sy[j];
+              if (w <= 0)
+                continue;
+              const std::size_t node = base + std::size_t(j) * row_ + i;
+              r.mass[node] += w * m;
+              r.grad_x[node] += m * dSx[i] * Sy[j] * inv_h_;
+              r.grad_y[node] += m * Sx[i] * dSy[j] * inv_h_;
+              const double dx = x0 + (ix + i) * h - P.x[p], dy = y0 + (iy + j) * h - P.y[p];
+              r.dist[node]    = std::min(r.dist[node], std::sqrt(dx * dx + dy * dy));
+            }
+        r.lo = std::min(r.lo, base);
+        r.hi = std::max(r.hi, base + std::size_t(S - 1) * row_ + S - 1);
+      }
+    for (auto &r : rigid_)
+      if (r.lo > r.hi)
+        r.lo = 1, r.hi = 0;
+  }
+
+  template void MpmSolver::rigid_points_to_grid<GimpShape>();
+  template void MpmSolver::rigid_points_to_grid<LinearShape>();
+
+  void MpmSolver::geo_contact(const double dt)
+  {
+    const double h = scene_.grid.cell_size;
+    for (auto &R : rigid_)
+      {
+        const auto & body      = scene_.bodies[R.body];
+        const bool   prescribed = body.contact_normal[0] != 0 || body.contact_normal[1] != 0;
+        const double full_mass = R.density * h * h; // interior node, unit thickness
+        R.impulse_time += dt;
+        for (const auto &c : scene_.contacts)
+          {
+            if (c.rigid_body != R.body)
+              continue;
+            const double tau_max = c.maximum_shear_stress > 0 ?
+                                     c.maximum_shear_stress :
+                                     c.adhesion_factor * materials_.spec(c.material).shear_strength;
+            const std::size_t offset = std::size_t(field_of_material_[c.material]) * nodes_per_field_;
+            for (std::size_t node = R.lo; node <= R.hi; ++node)
+              {
+                const double mr = R.mass[node];
+                if (mr <= 0)
+                  continue;
+                double *     n  = &nodes_[node_stride * (offset + node)];
+                const double ms = n[0];
+                if (ms <= tiny_mass_)
+                  continue;
+                ++contact_nodes_;
+                // normal out of the rigid body: prescribed, or from the mass
+                // gradient. grad_x/y = sum m_p grad N_i(x_p) (gradient at the
+                // point, as in the force transfer) points from the body
+                // towards the node, i.e. out of the body; SPEC 3 writes
+                // -grad m for the gradient taken at the node.
+                double nx = body.contact_normal[0], ny = body.contact_normal[1];
+                if (!prescribed)
+                  {
+                    const double g = std::hypot(R.grad_x[node], R.grad_y[node]);
+                    if (g <= 0)
+                      continue;
+                    nx = R.grad_x[node] / g;
+                    ny = R.grad_y[node] / g;
+                  }
+                // relative velocity to the rigid body (its v is the centre of mass)
+                const double dvx = n[1] - R.v[0], dvy = n[2] - R.v[1];
+                const double dvn = dvx * nx + dvy * ny;
+                if (dvn >= 0 && !c.no_separation)
+                  continue; // separating freely
+                const double fp =
+                  c.penalty ? std::pow(1. - std::min(R.dist[node], h) / h, c.penalty_power) : 1.;
+                const double cn = fp * dvn; // normal correction
+                double       tx = dvx - dvn * nx, ty = dvy - dvn * ny;
+                const double st = std::sqrt(tx * tx + ty * ty);
+                double       reduce = 0; // reduction of the tangential slip speed
+                if (st > 0)
+                  {
+                    if (c.law == TangentialLaw::coulomb)
+                      reduce = std::min(st, c.friction_coefficient * std::abs(cn));
+                    else if (c.law == TangentialLaw::maximum_shear &&
+                             mr < c.boundary_threshold * full_mass)
+                      reduce = std::min(ms * st / dt, tau_max * h) * dt / ms;
+                  }
+                const double wx = st > 0 ? tx / st : 0., wy = st > 0 ? ty / st : 0.;
+                const double new_x = n[1] - cn * nx - reduce * wx;
+                const double new_y = n[2] - cn * ny - reduce * wy;
+                // impulse on the soil; the rigid body receives the opposite
+                const double jx = ms * (new_x - n[1]), jy = ms * (new_y - n[2]);
+                R.impulse[0] -= jx;
+                R.impulse[1] -= jy;
+                external_work_ += jx * R.v[0] + jy * R.v[1];
+                interface_dissipation_ += ms * reduce * (st - 0.5 * reduce);
+                n[1] = new_x;
+                n[2] = new_y;
+              }
+          }
+      }
+  }
+
+  void MpmSolver::move_rigid_bodies(const double dt)
+  {
+    for (auto &r : rigid_)
+      {
+        r.displacement[0] += dt * r.v[0];
+        r.displacement[1] += dt * r.v[1];
+      }
+    auto &P = rigid_points_;
+    for (std::size_t p = 0; p < P.x.size(); ++p)
+      {
+        const auto &v = rigid_[P.body[p]].v;
+        P.x[p] += dt * v[0];
+        P.y[p] += dt * v[1];
+      }
+  }
+
+} // namespace geompm
