@@ -397,3 +397,5 @@ def geostatic(ctx):
         ctx.measure("max_settlement", settlement, REPORT)
         ctx.detail("worst_point", worst)
         ctx.detail("points_checked", n)
+
+import cases_penetration  # noqa: E402,F401  (registers the penetration cases)

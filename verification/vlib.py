@@ -275,6 +275,8 @@ class Target:
     def text(self):
         if self.op == "report":
             return "report only"
+        if self.op == "in":
+            return "in [%g, %g]" % tuple(self.value)
         return "%s %g" % (self.op, self.value)
 
     def check(self, v):
@@ -283,6 +285,8 @@ class Target:
         if v is None or not isinstance(v, (int, float)) or \
                 not math.isfinite(v):
             return False
+        if self.op == "in":
+            return self.value[0] <= v <= self.value[1]
         return {"<": v < self.value, "<=": v <= self.value,
                 ">": v > self.value, ">=": v >= self.value}[self.op]
 
@@ -299,6 +303,10 @@ def lt(v):
 
 def ge(v):
     return Target(">=", v)
+
+
+def between(lo, hi):
+    return Target("in", [lo, hi])
 
 
 REPORT = Target("report")

@@ -91,6 +91,10 @@ namespace geompm
                         "USL (SPEC 1): L and x from the updated nodal velocity v**; "
                         "MUSL (Sulsky 1995): L from the point velocities mapped back "
                         "to the grid (one more transfer, less small-mass noise).");
+      prm.declare_entry("Volumetric averaging", "false", Patterns::Bool(),
+                        "Anti-locking for nearly incompressible soil: each point's "
+                        "volumetric strain rate tr(L) is replaced by the volume-weighted "
+                        "average over the points of its cell (B-bar-like).");
       prm.declare_entry("FLIP fraction", "1", Patterns::Double(0, 1),
                         "Point velocity update: 1 = FLIP, 0 = PIC, between = blend.");
       prm.declare_entry("Density scaling factor", "1", Patterns::Double(1),
@@ -227,9 +231,17 @@ namespace geompm
                         "Penalty factor f_p = (1 - min(s', h)/h)^K on the normal "
                         "correction (false: plain Bardenhagen contact).");
       prm.declare_entry("Penalty power", "6", Patterns::Double(0), "K.");
+      prm.declare_entry("Penalty form", "power", Patterns::Selection("power|complement"),
+                        "power: f_p = (1 - s'/h)^K as written in SPEC 3; complement: "
+                        "f_p = 1 - (s'/h)^K, which tends to Bardenhagen's contact as "
+                        "K grows (the limit SPEC 3 states).");
       prm.declare_entry("Boundary node mass threshold", "0.51", Patterns::Double(0, 1),
                         "Boundary nodes of the rigid body: nodal mass below this "
                         "fraction of rho h^2.");
+      prm.declare_entry("Shear area", "cell", Patterns::Selection("cell|soil cover"),
+                        "Interface area of a boundary node for the maximum shear force: "
+                        "cell: A = h (SPEC 3); soil cover: A = h min(1, m_s/(rho_s h^2/2)), "
+                        "so nodes at the end of a contact count by the soil they carry.");
       prm.declare_entry("No separation", "false", Patterns::Bool(),
                         "Hold the normal constraint both ways (slide on a seabed).");
       prm.leave_subsection();
@@ -468,6 +480,7 @@ namespace geompm
                                     ShapeFunctionType::gimp;
       scene.mpm.flip_fraction      = prm.get_double("FLIP fraction");
       scene.mpm.musl               = prm.get("Update scheme") == "MUSL";
+      scene.mpm.volumetric_averaging = prm.get_bool("Volumetric averaging");
       scene.mpm.density_scaling    = prm.get_double("Density scaling factor");
       scene.mpm.reference_velocity = prm.get_double("Reference velocity");
       scene.mpm.sort_interval      = prm.get_integer("Sort interval");
@@ -761,8 +774,10 @@ namespace geompm
           c.maximum_shear_stress = prm.get_double("Maximum shear stress");
           c.penalty              = prm.get_bool("Penalty");
           c.penalty_power        = prm.get_double("Penalty power");
+          c.penalty_complement   = prm.get("Penalty form") == "complement";
           c.boundary_threshold   = prm.get_double("Boundary node mass threshold");
           c.no_separation        = prm.get_bool("No separation");
+          c.shear_area_from_soil = prm.get("Shear area") == "soil cover";
           if (c.law == TangentialLaw::maximum_shear && c.maximum_shear_stress == 0 &&
               scene.materials[c.material].shear_strength <= 0)
             ctx.fail(where + "Maximum shear stress",

@@ -88,6 +88,8 @@ namespace geompm
                                      c.maximum_shear_stress :
                                      c.adhesion_factor * materials_.spec(c.material).shear_strength;
             const std::size_t offset = std::size_t(field_of_material_[c.material]) * nodes_per_field_;
+            const double soil_full_mass =
+              materials_.spec(c.material).density * scene_.mpm.density_scaling * h * h;
             for (std::size_t node = R.lo; node <= R.hi; ++node)
               {
                 const double mr = R.mass[node];
@@ -117,8 +119,15 @@ namespace geompm
                 const double dvn = dvx * nx + dvy * ny;
                 if (dvn >= 0 && !c.no_separation)
                   continue; // separating freely
-                const double fp =
-                  c.penalty ? std::pow(1. - std::min(R.dist[node], h) / h, c.penalty_power) : 1.;
+                // penalty factor (Geo-contact) at the rigid body's boundary
+                // nodes, where its surface crosses the cells; interior nodes
+                // take the full (Bardenhagen) correction, otherwise soil would
+                // seep into the body (f_p ~ 0.3 there with 4 x 4 points, K = 6)
+                const bool boundary_node = mr < c.boundary_threshold * full_mass;
+                const double ratio = std::min(R.dist[node], h) / h;
+                const double fp    = !(c.penalty && boundary_node) ? 1. :
+                                     c.penalty_complement ? 1. - std::pow(ratio, c.penalty_power) :
+                                                            std::pow(1. - ratio, c.penalty_power);
                 const double cn = fp * dvn; // normal correction
                 double       tx = dvx - dvn * nx, ty = dvy - dvn * ny;
                 const double st = std::sqrt(tx * tx + ty * ty);
@@ -127,9 +136,15 @@ namespace geompm
                   {
                     if (c.law == TangentialLaw::coulomb)
                       reduce = std::min(st, c.friction_coefficient * std::abs(cn));
-                    else if (c.law == TangentialLaw::maximum_shear &&
-                             mr < c.boundary_threshold * full_mass)
-                      reduce = std::min(ms * st / dt, tau_max * h) * dt / ms;
+                    else if (c.law == TangentialLaw::maximum_shear && boundary_node)
+                      {
+                        // interface area A_i = h (SPEC 3), or h times the soil's
+                        // cover of the node (a node half under a block's end
+                        // carries half), so that sum A_i = the contact length
+                        const double area =
+                          c.shear_area_from_soil ? h * std::min(1., ms / (0.5 * soil_full_mass)) : h;
+                        reduce = std::min(ms * st / dt, tau_max * area) * dt / ms;
+                      }
                   }
                 const double wx = st > 0 ? tx / st : 0., wy = st > 0 ? ty / st : 0.;
                 const double new_x = n[1] - cn * nx - reduce * wx;

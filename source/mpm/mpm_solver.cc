@@ -539,6 +539,50 @@ namespace geompm
     const double *pfy = P.fy.empty() ? nullptr : P.fy.data();
     constexpr int S   = Shape::stencil;
     std::vector<ChunkStats> stats(n_threads_);
+    // Volumetric averaging (anti-locking): L is kept, its trace replaced by
+    // the cell average before F, V and the stress are updated.
+    const bool averaging = scene_.mpm.volumetric_averaging && pass != g2p_velocity;
+    std::vector<std::size_t> cell_lo(n_threads_, std::numeric_limits<std::size_t>::max()),
+      cell_hi(n_threads_, 0);
+    if (averaging)
+      {
+        const std::size_t ncells = std::size_t(nx_) * ny_;
+        cell_sums_.resize(n_threads_);
+        for (auto &c : cell_sums_)
+          if (c.size() != 2 * ncells)
+            c.assign(2 * ncells, 0.);
+        velocity_gradient_.resize(4 * P.size());
+        point_cell_.resize(P.size());
+      }
+    // F <- (I + dt L) F, V <- det(I + dt L) V, then the stress
+    auto update_state = [&](const std::size_t p, const double *L, ChunkStats &st) {
+      const unsigned mat = P.material[p];
+      const double a = 1. + dt * L[0], bb = dt * L[1], c = dt * L[2], d = 1. + dt * L[3];
+      const double f00 = P.f00[p], f01 = P.f01[p], f10 = P.f10[p], f11 = P.f11[p];
+      P.f00[p] = a * f00 + bb * f10;
+      P.f01[p] = a * f01 + bb * f11;
+      P.f10[p] = c * f00 + d * f10;
+      P.f11[p] = c * f01 + d * f11;
+      const double V = (P.volume[p] *= a * d - bb * c);
+      double s[4] = {P.sxx[p], P.syy[p], P.sxy[p], P.szz[p]};
+      if (kind_[mat] == MaterialType::von_mises)
+        {
+          const auto & vm  = materials_.von_mises(mat);
+          const double dxi = vm.update(L, dt, s, vm.su);
+          pxi[p] += dxi;
+          st.plastic += V * vm.su * dxi;
+        }
+      else
+        materials_.elastic(mat).update(L, dt, s);
+      P.sxx[p] = s[0];
+      P.syy[p] = s[1];
+      P.sxy[p] = s[2];
+      P.szz[p] = s[3];
+      const double vx = P.vx[p], vy = P.vy[p];
+      st.max_signal = std::max(st.max_signal, wave_speed_[mat] + std::sqrt(vx * vx + vy * vy));
+      if (!std::isfinite(P.x[p] + P.y[p] + vx + vy + V + s[0] + s[1] + s[2] + s[3]))
+        st.bad = true;
+    };
 
     for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
       ChunkStats  st;
@@ -591,38 +635,30 @@ namespace geompm
           const double vy = pass == g2p_full ? flip * (P.vy[p] + dvy) + pic * vpy : P.vy[p];
           P.vx[p]         = vx;
           P.vy[p]         = vy;
+          if (averaging)
+            {
+              // cell of the point at the start of the step; its volumetric
+              // rate enters the cell average (volume weighted)
+              const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
+              const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
+              const std::size_t cell = std::size_t(cy) * nx_ + cx;
+              double *acc = cell_sums_[k].data();
+              acc[2 * cell] += P.volume[p] * (L[0] + L[3]);
+              acc[2 * cell + 1] += P.volume[p];
+              cell_lo[k] = std::min(cell_lo[k], cell);
+              cell_hi[k] = std::max(cell_hi[k], cell);
+              point_cell_[p] = static_cast<std::uint32_t>(cell);
+              for (int q = 0; q < 4; ++q)
+                velocity_gradient_[4 * p + q] = L[q];
+            }
           const double ux = dt * vpx, uy = dt * vpy;
           const double x = (P.x[p] += ux), y = (P.y[p] += uy);
           const double mt = P.mass[p] * inv_scale;
           st.gravity += mt * (gx * ux + gy * uy);
           if (pfx)
             st.external += pfx[p] * ux + pfy[p] * uy;
-          // F <- (I + dt L) F, V <- det(I + dt L) V
-          const double a = 1. + dt * L[0], bb = dt * L[1], c = dt * L[2], d = 1. + dt * L[3];
-          const double f00 = P.f00[p], f01 = P.f01[p], f10 = P.f10[p], f11 = P.f11[p];
-          P.f00[p] = a * f00 + bb * f10;
-          P.f01[p] = a * f01 + bb * f11;
-          P.f10[p] = c * f00 + d * f10;
-          P.f11[p] = c * f01 + d * f11;
-          const double V = (P.volume[p] *= a * d - bb * c);
-          // stress
-          double s[4] = {P.sxx[p], P.syy[p], P.sxy[p], P.szz[p]};
-          if (kind_[mat] == MaterialType::von_mises)
-            {
-              const auto & vm  = materials_.von_mises(mat);
-              const double dxi = vm.update(L, dt, s, vm.su);
-              pxi[p] += dxi;
-              st.plastic += V * vm.su * dxi;
-            }
-          else
-            materials_.elastic(mat).update(L, dt, s);
-          P.sxx[p] = s[0];
-          P.syy[p] = s[1];
-          P.sxy[p] = s[2];
-          P.szz[p] = s[3];
-          st.max_signal = std::max(st.max_signal, wave_speed_[mat] + std::sqrt(vx * vx + vy * vy));
-          if (!std::isfinite(x + y + vx + vy + V + s[0] + s[1] + s[2] + s[3]))
-            st.bad = true;
+          if (!averaging)
+            update_state(p, L, st);
           // past a free boundary: deleted after this pass; beyond the ghost
           // layer of a fixed or slip boundary: the run stops
           if (x < x0 || x > xmax || y < y0 || y > ymax)
@@ -642,6 +678,44 @@ namespace geompm
       stats[k] = st;
     });
 
+    if (averaging)
+      {
+        // sum the thread-private cell sums into the first, then average
+        std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
+        for (unsigned k = 0; k < n_threads_; ++k)
+          if (cell_lo[k] <= cell_hi[k])
+            {
+              lo = std::min(lo, cell_lo[k]);
+              hi = std::max(hi, cell_hi[k]);
+            }
+        double *sum = cell_sums_[0].data();
+        for (unsigned k = 1; k < n_threads_; ++k)
+          for (std::size_t c = cell_lo[k]; c <= cell_hi[k] && cell_lo[k] <= cell_hi[k]; ++c)
+            {
+              sum[2 * c] += cell_sums_[k][2 * c];
+              sum[2 * c + 1] += cell_sums_[k][2 * c + 1];
+              cell_sums_[k][2 * c] = cell_sums_[k][2 * c + 1] = 0.;
+            }
+        for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+          ChunkStats &st = stats[k];
+          for (std::size_t p = b; p < e; ++p)
+            {
+              double       L[4];
+              const double *Lp  = &velocity_gradient_[4 * p];
+              const std::size_t c = point_cell_[p];
+              const double mean = sum[2 * c] / sum[2 * c + 1];
+              const double corr = 0.5 * (mean - (Lp[0] + Lp[3]));
+              L[0] = Lp[0] + corr;
+              L[1] = Lp[1];
+              L[2] = Lp[2];
+              L[3] = Lp[3] + corr;
+              update_state(p, L, st);
+            }
+        });
+        for (std::size_t c = lo; c <= hi && lo <= hi; ++c)
+          sum[2 * c] = sum[2 * c + 1] = 0.;
+      }
+
     max_signal_speed_ = 0;
     for (const auto &r : rigid_)
       max_signal_speed_ = std::max(max_signal_speed_, max_wave_speed() + std::hypot(r.v[0], r.v[1]));
@@ -655,6 +729,38 @@ namespace geompm
         points_lost_ = points_lost_ || st.lost;
         if (st.wall)
           wall_error_ = "wall";
+      }
+  }
+
+  void MpmSolver::average_mean_stress()
+  {
+    // The pressure that the force transfer sees is the volume-weighted mean
+    // over the cell's points, as the volumetric strain rate in
+    // grid_to_points: the pair is the B-bar idea per cell, and averaging
+    // only the strain rate (an operator that is not the transpose of the
+    // force transfer) created energy in the T-bar at h = D/20.
+    auto &            P      = points_;
+    const std::size_t ncells = std::size_t(nx_) * ny_;
+    const double      x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    cell_pressure_.assign(2 * ncells, 0.);
+    point_cell_.resize(P.size());
+    for (std::size_t p = 0; p < P.size(); ++p)
+      {
+        const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
+        const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
+        const std::size_t c = std::size_t(cy) * nx_ + cx;
+        point_cell_[p]      = static_cast<std::uint32_t>(c);
+        cell_pressure_[2 * c] += P.volume[p] * (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+        cell_pressure_[2 * c + 1] += P.volume[p];
+      }
+    for (std::size_t p = 0; p < P.size(); ++p)
+      {
+        const std::size_t c    = point_cell_[p];
+        const double      mean = cell_pressure_[2 * c] / cell_pressure_[2 * c + 1];
+        const double      d    = mean - (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+        P.sxx[p] += d;
+        P.syy[p] += d;
+        P.szz[p] += d;
       }
   }
 
@@ -679,6 +785,8 @@ namespace geompm
     const bool gimp = scene_.mpm.shape_functions == ShapeFunctionType::gimp;
     for (auto &r : rigid_)
       r.v = r.velocity(time_ + 0.5 * dt);
+    if (scene_.mpm.volumetric_averaging)
+      average_mean_stress();
     gimp ? points_to_grid<GimpShape>() : points_to_grid<LinearShape>();
     if (!rigid_.empty())
       gimp ? rigid_points_to_grid<GimpShape>() : rigid_points_to_grid<LinearShape>();

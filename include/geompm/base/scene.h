@@ -126,6 +126,7 @@ namespace geompm
     ShapeFunctionType shape_functions      = ShapeFunctionType::gimp;
     double            flip_fraction        = 1;
     bool              musl                 = false; ///< MUSL instead of USL
+    bool              volumetric_averaging = false; ///< cell-averaged tr(L), anti-locking
     double            density_scaling      = 1;
     double            reference_velocity   = 0;
     unsigned          sort_interval        = 20;
@@ -160,6 +161,12 @@ namespace geompm
     double        maximum_shear_stress = 0;  ///< given tau_max (0: alpha s_u)
     bool          penalty              = true;
     double        penalty_power        = 6;  ///< K
+    /// f_p = 1 - (s'/h)^K (-> Bardenhagen as K -> infinity) instead of
+    /// SPEC 3's (1 - s'/h)^K
+    bool          penalty_complement   = false;
+    /// maximum shear: interface area of a node from the soil's nodal mass
+    /// (h * min(1, m_s / (rho_s h^2 / 2))) instead of h
+    bool          shear_area_from_soil = false;
     double        boundary_threshold   = 0.51;
     bool          no_separation        = false;
   };

@@ -92,6 +92,7 @@ namespace geompm
     /// Geo-contact (SPEC 3) at the nodes a rigid body shares with soil.
     void geo_contact(double dt);
     void move_rigid_bodies(double dt);
+    void average_mean_stress();
     double max_wave_speed() const;
     void check_state();
     [[noreturn]] void report_non_finite() const;
@@ -139,6 +140,11 @@ namespace geompm
       std::vector<std::uint16_t> body; // index into rigid_
     } rigid_points_;
     double interface_dissipation_ = 0;
+    // volumetric averaging scratch (only when enabled)
+    std::vector<std::vector<double>> cell_sums_;
+    std::vector<double>              velocity_gradient_;
+    std::vector<std::uint32_t>       point_cell_;
+    std::vector<double>              cell_pressure_;
     double reference_from_rigid_  = 0;
     std::vector<double>       wave_speed_;   // per material
     std::vector<MaterialType> kind_;         // per material

@@ -1,0 +1,180 @@
+"""Penetration cases (VERIFICATION.md B and E): T-bar (smooth, rough,
+penalty, incompressible, points per cell). All run prm/tbar_smooth.prm with
+-s overrides. Full variants at h = D/20, quick (CI) variants at h = D/10
+with tolerances that reflect that resolution (the reference MPM is ~7 %
+high at D/10)."""
+
+from cases import Sweep, case, g
+from vlib import REPORT, between, lt
+
+TBAR_D = 0.04
+N_LA = (9.14, 9.20)       # limit analysis, smooth
+N_MID = 9.17              # centre of the band (stress tests)
+N_ROUGH = {"a1": 11.94, "a05": 10.82}
+
+
+def tbar_overrides(n, extra=None):
+    """Overrides for h = D/n (domain 5D x 7D, a few cells above the surface)."""
+    o = {"Grid/Number of cells": "%d, %d" % (5 * n, 7 * n + max(2, n // 5)),
+         "Grid/Cell size": g(TBAR_D / n)}
+    o.update(extra or {})
+    return o
+
+
+def result(run, key):
+    v = run.summary.get("results", {}).get(key)
+    return float(v) if v is not None else float("nan")
+
+
+def quick_n(ctx):
+    return 10 if ctx.quick else 20
+
+
+def tbar_sweep_resolutions(quick):
+    return [("D/%d" % n, TBAR_D / n, {"n": n}) for n in ((10, 20) if quick else (10, 20, 40))]
+
+
+def tbar_sweep_error(ctx, label, prm):
+    n = prm["n"]
+    r = ctx.run("tbar_smooth.prm", "sweep_D%d" % n, tbar_overrides(n))
+    N = result(r, "N_steady")
+    lo, hi = N_LA
+    err = 0.0 if lo <= N <= hi else min(abs(N - lo), abs(N - hi)) / lo
+    return err, r
+
+
+@case("tbar_smooth", "smooth T-bar, N against the limit-analysis band 9.14-9.20",
+      sweep=Sweep(tbar_sweep_resolutions, tbar_sweep_error, "N_band_error"))
+def tbar_smooth(ctx):
+    n = quick_n(ctx)
+    # quick: h = D/10, where the reference MPM is ~7 % high
+    tol = 0.10 if ctx.quick else 0.02
+    ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 1000" % n
+    lo, hi = N_LA[0] * (1 - tol), N_LA[1] * (1 + tol)
+    with ctx.section("run"):
+        r = ctx.run("tbar_smooth.prm", "D%d" % n, tbar_overrides(n), primary=True)
+        ctx.measure("N_steady", result(r, "N_steady"), between(lo, hi), list(N_LA))
+        ctx.measure("oscillation", result(r, "oscillation"), REPORT)
+        ctx.measure("johnson_number", float(r.summary.get("johnson_number", float("nan"))),
+                    lt(0.01))
+    if not ctx.quick:
+        # quasi-static check: 0.125 D/s against 0.05 D/s (same scaling), h = D/10
+        with ctx.section("rate_check"):
+            fast = ctx.run("tbar_smooth.prm", "rate_0125", tbar_overrides(10))
+            slow = ctx.run("tbar_smooth.prm", "rate_005", tbar_overrides(
+                10, {"Bodies/tbar/Velocity function": "0; -0.002", "Time/End time": "20",
+                     "Output/Series interval": "0.1"}))
+            nf, ns = result(fast, "N_steady"), result(slow, "N_steady")
+            ctx.measure("N_D10_0.125Ds", nf, REPORT)
+            ctx.measure("N_D10_0.05Ds", ns, REPORT)
+            ctx.measure("rate_difference", abs(nf - ns) / ns, lt(0.02))
+
+
+@case("tbar_rough", "rough T-bar (maximum shear alpha = 1 and 0.5)")
+def tbar_rough(ctx):
+    n = quick_n(ctx)
+    tol = 0.10 if ctx.quick else 0.03
+    ctx.resolution = "h = D/%d" % n
+    for key, alpha in (("a1", "1"), ("a05", "0.5")):
+        with ctx.section(key):
+            r = ctx.run("tbar_smooth.prm", "%s_D%d" % (key, n), tbar_overrides(
+                n, {"Contact/bar/Tangential": "maximum shear",
+                    "Contact/bar/Adhesion factor": alpha}), primary=(key == "a1"))
+            ref = N_ROUGH[key]
+            ctx.measure("N_steady_" + key, result(r, "N_steady"),
+                        between(ref * (1 - tol), ref * (1 + tol)), ref)
+
+
+@case("tbar_penalty", "smooth T-bar with penalty powers K = 4, 6, 8 and without penalty")
+def tbar_penalty(ctx):
+    n = quick_n(ctx)
+    ctx.resolution = "h = D/%d" % n
+    osc = {}
+    for label, extra in (("K4", {"Contact/bar/Penalty power": "4"}),
+                         ("K6", {"Contact/bar/Penalty power": "6"}),
+                         ("K8", {"Contact/bar/Penalty power": "8"}),
+                         ("none", {"Contact/bar/Penalty": "false"})):
+        with ctx.section(label):
+            r = ctx.run("tbar_smooth.prm", "%s_D%d" % (label, n), tbar_overrides(n, extra),
+                        primary=(label == "K6"))
+            ctx.measure("N_steady_" + label, result(r, "N_steady"), REPORT)
+            osc[label] = result(r, "oscillation")
+            ctx.measure("oscillation_" + label, osc[label], REPORT)
+    if "K6" in osc and "none" in osc:
+        # the penalty must calm the contact force: K = 6 oscillates less
+        ctx.measure("oscillation_K6_over_none", osc["K6"] / osc["none"], lt(1.0))
+
+
+@case("stress_incompressible", "smooth T-bar with nu = 0.499")
+def stress_incompressible(ctx):
+    n = quick_n(ctx)
+    tol = 0.10 if ctx.quick else 0.05
+    ctx.resolution = "h = D/%d, nu = 0.499" % n
+    r = ctx.run("tbar_smooth.prm", "D%d" % n, tbar_overrides(
+        n, {"Materials/clay/Poisson's ratio": "0.499"}), primary=True)
+    ctx.measure("N_steady", result(r, "N_steady"),
+                between(N_MID * (1 - tol), N_MID * (1 + tol)), N_MID)
+
+
+@case("stress_ppc", "smooth T-bar with 1 to 4 points per cell direction")
+def stress_ppc(ctx):
+    n = quick_n(ctx)
+    tol = 0.10 if ctx.quick else 0.05
+    ctx.resolution = "h = D/%d" % n
+    for ppc in ((1, 2) if ctx.quick else (1, 2, 3, 4)):
+        with ctx.section("ppc%d" % ppc):
+            r = ctx.run("tbar_smooth.prm", "ppc%d_D%d" % (ppc, n), tbar_overrides(
+                n, {"Bodies/soil/Points per cell": str(ppc)}), primary=(ppc == 2))
+            ctx.measure("N_steady_ppc%d" % ppc, result(r, "N_steady"),
+                        between(N_MID * (1 - tol), N_MID * (1 + tol)), N_MID)
+
+
+# --------------------------------------------------------------------------
+# block_runout (VERIFICATION.md A): analytical run-out 4.00 m at t = 2.0 s
+
+BLOCK_RUNOUT = 4.0
+BLOCK_STOP = 2.0
+
+
+def block_run(ctx, h):
+    o = {"Grid/Cell size": g(h),
+         "Grid/Number of cells": "%d, %d" % (round(6.4 / h), round(0.54 / h)),
+         "Grid/Origin": "-0.2, %s" % g(-2 * h),
+         "Bodies/base/Rectangle": "-0.2, %s, 6.2, 0" % g(-2 * h)}
+    r = ctx.run("block_runout.prm", "h%g" % h, o, primary=(abs(h - 0.02) < 1e-12))
+    s = r.series()
+    v = s["block_vel_x"]
+    t = s["time"]
+    stopped = [i for i in range(len(v)) if abs(v[i]) < 0.01]
+    stop = float(t[stopped[0]]) if stopped else float("nan")
+    return result(r, "runout"), stop
+
+
+def block_sweep_resolutions(quick):
+    return [("h=%g" % h, h, {"h": h}) for h in (0.04, 0.02, 0.01)]
+
+
+def block_sweep_error(ctx, label, prm):
+    runout, _ = block_run(ctx, prm["h"])
+    return abs(runout - BLOCK_RUNOUT) / BLOCK_RUNOUT, ctx.primary
+
+
+@case("block_runout", "stiff block sliding on a maximum-shear interface (run-out 4.00 m)",
+      sweep=Sweep(block_sweep_resolutions, block_sweep_error, "runout_error"))
+def block_runout(ctx):
+    ctx.resolution = "h = 0.04, 0.02" + ("" if ctx.quick else ", 0.01") + " m"
+    for h, tol in ((0.04, None), (0.02, 0.02)) + (() if ctx.quick else ((0.01, 0.01),)):
+        with ctx.section("h%g" % h):
+            runout, stop = block_run(ctx, h)
+            key = "runout" if abs(h - 0.02) < 1e-12 else "runout_h%g" % h
+            target = REPORT if tol is None else between(BLOCK_RUNOUT * (1 - tol),
+                                                        BLOCK_RUNOUT * (1 + tol))
+            ctx.measure(key, runout, target, BLOCK_RUNOUT)
+            skey = "stop_time" if abs(h - 0.02) < 1e-12 else "stop_time_h%g" % h
+            ctx.measure(skey, stop, between(BLOCK_STOP * 0.97, BLOCK_STOP * 1.03), BLOCK_STOP)
+    if not ctx.quick:
+        # SPEC 3's interface area A = h at every boundary node, for comparison
+        with ctx.section("cell_area"):
+            r = ctx.run("block_runout.prm", "h0.02_cell_area",
+                        {"Contact/interface/Shear area": "cell"})
+            ctx.measure("runout_cell_area", result(r, "runout"), REPORT, BLOCK_RUNOUT)
