@@ -178,3 +178,36 @@ def block_runout(ctx):
             r = ctx.run("block_runout.prm", "h0.02_cell_area",
                         {"Contact/interface/Shear area": "cell"})
             ctx.measure("runout_cell_area", result(r, "runout"), REPORT, BLOCK_RUNOUT)
+
+
+# --------------------------------------------------------------------------
+# strip_footing (VERIFICATION.md A): Prandtl 2 + pi
+
+PRANDTL = 2 + 3.141592653589793
+
+
+def footing_overrides(n):
+    h = 1.0 / n
+    return {"Grid/Cell size": g(h),
+            "Grid/Number of cells": "%d, %d" % (round(2.5 / h), round(1.5 / h) + 4),
+            "Bodies/footing/Rectangle": "0, 1.5, 0.5, %s" % g(1.5 + 2 * h)}
+
+
+def footing_sweep_resolutions(quick):
+    return [("B/%d" % n, 1.0 / n, {"n": n}) for n in ((10, 20) if quick else (10, 20, 40))]
+
+
+def footing_sweep_error(ctx, label, prm):
+    r = ctx.run("strip_footing.prm", "sweep_B%d" % prm["n"], footing_overrides(prm["n"]))
+    return abs(result(r, "N_steady") - PRANDTL) / PRANDTL, r
+
+
+@case("strip_footing", "rough rigid strip footing on weightless clay (N = 2 + pi)",
+      sweep=Sweep(footing_sweep_resolutions, footing_sweep_error, "N_error"))
+def strip_footing(ctx):
+    # quick: h = B/20, where the footing is still ~10 % high (mesh-dependent)
+    n, tol = (20, 0.12) if ctx.quick else (40, 0.03)
+    ctx.resolution = "h = B/%d, 0.01 B/s, density scaling 100, w/B in [0.06, 0.10]" % n
+    r = ctx.run("strip_footing.prm", "B%d" % n, footing_overrides(n), primary=True)
+    ctx.measure("N_steady", result(r, "N_steady"),
+                between(PRANDTL * (1 - tol), PRANDTL * (1 + tol)), PRANDTL)
