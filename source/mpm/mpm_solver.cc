@@ -118,6 +118,23 @@ namespace geompm
     for (const auto &body : scene_.bodies)
       if (body.rigid)
         holes.push_back(&body);
+    // Overlapping bodies would double the mass (deformable) or make the
+    // contact ambiguous (rigid): stop before any work. A rigid body inside
+    // a soil body is allowed: it carves its cavity.
+    for (unsigned b = 0; b < scene_.bodies.size(); ++b)
+      for (unsigned o = 0; o < b; ++o)
+        {
+          const auto &B = scene_.bodies[b], &O = scene_.bodies[o];
+          if (B.rigid != O.rigid)
+            continue;
+          for (const auto &sp : seed_body(B, g, scene_.parameter_file))
+            if (O.contains(sp.x, sp.y))
+              throw InputError("error in " + scene_.parameter_file + ", entry 'Bodies/" +
+                               B.name + "': the body overlaps body '" + O.name + "' near (" +
+                               std::to_string(sp.x) + ", " + std::to_string(sp.y) +
+                               "); expected bodies of the same kind (deformable or rigid) "
+                               "that do not overlap");
+        }
     for (unsigned b = 0; b < scene_.bodies.size(); ++b)
       {
         const auto &body = scene_.bodies[b];

@@ -228,3 +228,21 @@ TEST(Instability, RunStopsCleanlyAndKeepsOutput)
   std::ifstream series(out + "/series.csv");
   EXPECT_TRUE(series.good());
 }
+
+TEST(BadInput, OverlappingBodies)
+{
+  std::string t = replace(valid, "set Names = soil\n", "set Names = soil, lump\n");
+  t = replace(t, "    set Initial velocity = 0.1*x; 0\n  end\nend",
+              "    set Initial velocity = 0.1*x; 0\n  end\n  subsection lump\n    set Material = clay\n"
+              "    set Shape = circle\n    set Center = 0.5, 0.25\n    set Radius = 0.1\n  end\nend");
+  const std::string out = ::testing::TempDir() + "overlap_out";
+  const std::string f   = write("overlap.prm", t);
+  const std::string cmd = std::string(GEOMPM_BINARY) + " " + f + " -o " + out + " > /dev/null 2> " + out + ".err";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  std::ifstream err(out + ".err");
+  std::string   text((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("Bodies/lump"), std::string::npos) << text;
+  EXPECT_NE(text.find("overlaps body 'soil'"), std::string::npos) << text;
+}
