@@ -16,7 +16,6 @@ option(GEOMPM_TESTS "Build the unit tests and register the verification tests" O
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # VTK 9.1 (Debian 12): name the modules, otherwise its config asks for Qt5.
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
-find_package(TBB QUIET)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

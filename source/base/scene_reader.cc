@@ -558,11 +558,13 @@ namespace geompm
                          "zero or negative size; expected x0 < x1 and y0 < y1");
               b.outline = {{{r[0], r[1]}}, {{r[2], r[1]}}, {{r[2], r[3]}}, {{r[0], r[3]}}};
             }
-          else if (b.shape == "circle")
+          else if (b.shape == "circle" || b.shape == "half-circle")
             {
               const auto c = doubles(prm.get("Center"));
               b.center     = {{c[0], c[1]}};
               b.radius     = prm.get_double("Radius");
+              if (b.shape == "half-circle")
+                b.half = prm.get("Half");
               if (!(b.radius > 0))
                 ctx.fail(where + "Radius", "zero size; expected a positive radius");
             }
@@ -582,15 +584,6 @@ namespace geompm
                 ctx.fail(where + "Trapezoid", "the end faces cross: the top would have "
                                                "negative length");
               b.outline = {{{xl, yb}}, {{xl + L, yb}}, {{xl + L - dr, yb + H}}, {{xl + dl, yb + H}}};
-            }
-          else if (b.shape == "half-circle")
-            {
-              const auto c = doubles(prm.get("Center"));
-              b.center     = {{c[0], c[1]}};
-              b.radius     = prm.get_double("Radius");
-              b.half       = prm.get("Half");
-              if (!(b.radius > 0))
-                ctx.fail(where + "Radius", "zero size; expected a positive radius");
             }
           else if (b.shape == "wedge")
             {

@@ -227,9 +227,6 @@ namespace geompm
     if (points_.size() == 0)
       throw InputError("error in " + scene_.parameter_file +
                        ": the scene has no deformable body; expected at least one");
-    initial_mass_.assign(scene_.bodies.size(), 0.);
-    for (std::size_t i = 0; i < points_.size(); ++i)
-      initial_mass_[points_.body[i]] += points_.mass[i];
 
     max_signal_speed_ = 0;
     for (std::size_t i = 0; i < points_.size(); ++i)
@@ -745,7 +742,7 @@ namespace geompm
         non_finite_  = non_finite_ || st.bad;
         points_lost_ = points_lost_ || st.lost;
         if (st.wall)
-          wall_error_ = "wall";
+          left_through_wall_ = true;
       }
   }
 
@@ -845,7 +842,7 @@ namespace geompm
   {
     if (non_finite_)
       report_non_finite();
-    if (!wall_error_.empty())
+    if (left_through_wall_)
       {
         const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
         const double slack = 0.5 * scene_.grid.cell_size;
@@ -1114,11 +1111,10 @@ namespace geompm
       prm << scene_.used_parameters;
     }
     initialise();
-    for (const auto &r : rigid_)
-      if (scene_.mpm.reference_velocity == 0)
-        reference_from_rigid_ = std::max(reference_from_rigid_, std::hypot(r.v[0], r.v[1]));
-    if (reference_from_rigid_ > 0)
-      scene_.mpm.reference_velocity = reference_from_rigid_;
+    if (scene_.mpm.reference_velocity == 0) // the driving velocity, if any
+      for (const auto &r : rigid_)
+        scene_.mpm.reference_velocity =
+          std::max(scene_.mpm.reference_velocity, std::hypot(r.v[0], r.v[1]));
     if (scene_.mpm.reference_velocity == 0)
       for (std::size_t p = 0; p < points_.size(); ++p)
         scene_.mpm.reference_velocity =

@@ -71,6 +71,29 @@ end
     EXPECT_NE(pos, std::string::npos) << from;
     return s.replace(pos, from.size(), to);
   }
+
+  std::string read_file(const std::string &path)
+  {
+    std::ifstream f(path);
+    return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  }
+
+  /// Run the executable on @p prm with output to TempDir()/@p name and the
+  /// given extra arguments; returns the exit status and stderr.
+  struct CliRun
+  {
+    int         exit_status;
+    std::string stderr_text, output_dir;
+  };
+  CliRun run_cli(const std::string &prm, const std::string &name, const std::string &args = "")
+  {
+    const std::string out = ::testing::TempDir() + name;
+    const std::string cmd = std::string(GEOMPM_BINARY) + " " + prm + " -o " + out + " " + args +
+                            " > /dev/null 2> " + out + ".err";
+    const int status = std::system(cmd.c_str());
+    EXPECT_TRUE(WIFEXITED(status));
+    return {WEXITSTATUS(status), read_file(out + ".err"), out};
+  }
 } // namespace
 
 TEST(Parameters, ParsesAValidScene)
@@ -199,33 +222,24 @@ TEST(BadInput, BadVelocityExpression)
 // The executable stops before any work, with a message and a non-zero status.
 TEST(BadInput, ExecutableExitsNonZero)
 {
-  const std::string bad = write("cli_bad.prm", replace(valid, "set Cell size = 0.1", "set Cell size = x"));
-  const std::string out = ::testing::TempDir() + "cli_out";
-  const std::string cmd = std::string(GEOMPM_BINARY) + " " + bad + " -o " + out + " 2> " + out + ".err";
-  const int status = std::system(cmd.c_str());
-  EXPECT_NE(status, 0);
-  std::ifstream err(out + ".err");
-  std::string   text((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("Cell size"), std::string::npos) << text;
-  EXPECT_EQ(std::system((std::string(GEOMPM_BINARY) + " /no/such.prm 2>/dev/null").c_str()) == 0, false);
+  const auto run =
+    run_cli(write("cli_bad.prm", replace(valid, "set Cell size = 0.1", "set Cell size = x")), "cli_out");
+  EXPECT_NE(run.exit_status, 0);
+  EXPECT_NE(run.stderr_text.find("Cell size"), std::string::npos) << run.stderr_text;
+  EXPECT_NE(run_cli("/no/such.prm", "cli_missing").exit_status, 0);
 }
 
 // A run that goes unstable stops with status 3, names the step, and keeps
 // its output up to then (summary.json with status "unstable").
 TEST(Instability, RunStopsCleanlyAndKeepsOutput)
 {
-  const std::string file = write("cli_unstable.prm", valid);
-  const std::string out  = ::testing::TempDir() + "unstable_out";
-  const std::string cmd  = std::string(GEOMPM_BINARY) + " " + file + " -o " + out +
-                          " -s \"Time/Fixed time step=0.01\" > /dev/null 2> " + out + ".err";
-  const int status = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 3);
-  std::ifstream summary(out + "/summary.json");
-  std::string   s((std::istreambuf_iterator<char>(summary)), std::istreambuf_iterator<char>());
+  const auto run = run_cli(write("cli_unstable.prm", valid), "unstable_out",
+                           "-s \"Time/Fixed time step=0.01\"");
+  EXPECT_EQ(run.exit_status, 3);
+  const std::string s = read_file(run.output_dir + "/summary.json");
   EXPECT_NE(s.find("\"status\": \"unstable\""), std::string::npos) << s;
   EXPECT_NE(s.find("step 0"), std::string::npos) << s;
-  std::ifstream series(out + "/series.csv");
+  std::ifstream series(run.output_dir + "/series.csv");
   EXPECT_TRUE(series.good());
 }
 
@@ -235,14 +249,8 @@ TEST(BadInput, OverlappingBodies)
   t = replace(t, "    set Initial velocity = 0.1*x; 0\n  end\nend",
               "    set Initial velocity = 0.1*x; 0\n  end\n  subsection lump\n    set Material = clay\n"
               "    set Shape = circle\n    set Center = 0.5, 0.25\n    set Radius = 0.1\n  end\nend");
-  const std::string out = ::testing::TempDir() + "overlap_out";
-  const std::string f   = write("overlap.prm", t);
-  const std::string cmd = std::string(GEOMPM_BINARY) + " " + f + " -o " + out + " > /dev/null 2> " + out + ".err";
-  const int status = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 2);
-  std::ifstream err(out + ".err");
-  std::string   text((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
-  EXPECT_NE(text.find("Bodies/lump"), std::string::npos) << text;
-  EXPECT_NE(text.find("overlaps body 'soil'"), std::string::npos) << text;
+  const auto run = run_cli(write("overlap.prm", t), "overlap_out");
+  EXPECT_EQ(run.exit_status, 2);
+  EXPECT_NE(run.stderr_text.find("Bodies/lump"), std::string::npos) << run.stderr_text;
+  EXPECT_NE(run.stderr_text.find("overlaps body 'soil'"), std::string::npos) << run.stderr_text;
 }

@@ -107,7 +107,9 @@ TEST(Solver, FreeFlightConservesMomentumAndTranslates)
       const auto &P = solver.points();
       for (std::size_t i = 0; i < P.size(); ++i)
         if (P.id[i] == 0)
-          EXPECT_NEAR(P.x[i], x0 + 2.0 * dt, 1e-14);
+          {
+            EXPECT_NEAR(P.x[i], x0 + 2.0 * dt, 1e-14);
+          }
     }
 }
 

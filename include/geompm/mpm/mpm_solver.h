@@ -145,10 +145,8 @@ namespace geompm
     std::vector<double>              velocity_gradient_;
     std::vector<std::uint32_t>       point_cell_;
     std::vector<double>              cell_pressure_;
-    double reference_from_rigid_  = 0;
     std::vector<double>       wave_speed_;   // per material
     std::vector<MaterialType> kind_;         // per material
-    std::vector<double>       initial_mass_; // per body, for displacement
 
     double        time_ = 0, dt_ = 0;
     unsigned long step_ = 0;
@@ -156,7 +154,7 @@ namespace geompm
     double        initial_energy_ = 0;
     double        max_signal_speed_ = 0;
     bool          non_finite_ = false, points_lost_ = false;
-    std::string   wall_error_;
+    bool          left_through_wall_ = false;
     unsigned      n_threads_ = 1;
     unsigned long contact_nodes_ = 0;
     double        point_updates_ = 0;
