@@ -37,31 +37,60 @@ namespace geompm
     const double  h  = scene_.grid.cell_size;
     constexpr int S  = Shape::stencil;
     double        Sx[S], dSx[S], Sy[S], dSy[S];
-    const auto &  P = rigid_points_;
+    // A slip wall is a symmetry plane (a half model's axis): the rigid body
+    // is mirrored in it, so that its mass, mass gradient (hence the contact
+    // normal, tangential to the wall there) and nearest-point distance at
+    // the wall nodes are those of the whole body. Without the image the
+    // normal at the axis nodes tilts out of the model, the wall condition
+    // then cancels part of the normal correction and soil creeps into the
+    // body along the axis.
+    const auto & bc = scene_.grid.boundary;
+    const double x1 = x0 + nx_ * h, y1 = y0 + ny_ * h;
+    const bool   mirror[4] = {bc[0] == BoundaryType::slip, bc[1] == BoundaryType::slip,
+                              bc[2] == BoundaryType::slip, bc[3] == BoundaryType::slip};
+    auto deposit = [&](RigidBody &r, const double px, const double py, const double m) {
+      const int ix = Shape::weights((px - x0) * inv_h_, r.lp, Sx, dSx);
+      const int iy = Shape::weights((py - y0) * inv_h_, r.lp, Sy, dSy);
+      // nodes beyond the ghost layer (index -1 and n+1 are the last) are
+      // skipped one by one: a mirror image half a cell outside still
+      // touches the wall nodes
+      const int i0 = std::max(0, -1 - ix), i1 = std::min(S, int(nx_) + 2 - ix);
+      const int j0 = std::max(0, -1 - iy), j1 = std::min(S, int(ny_) + 2 - iy);
+      if (i0 >= i1 || j0 >= j1)
+        return;
+      for (int j = j0; j < j1; ++j)
+        for (int i = i0; i < i1; ++i)
+          {
+            const double w = Sx[i] * Sy[j];
+            if (w <= 0)
+              continue;
+            const std::size_t node = std::size_t(iy + j + 1) * row_ + std::size_t(ix + i + 1);
+            r.mass[node] += w * m;
+            r.grad_x[node] += m * dSx[i] * Sy[j] * inv_h_;
+            r.grad_y[node] += m * Sx[i] * dSy[j] * inv_h_;
+            const double dx = x0 + (ix + i) * h - px, dy = y0 + (iy + j) * h - py;
+            r.dist[node]    = std::min(r.dist[node], std::sqrt(dx * dx + dy * dy));
+            r.lo            = std::min(r.lo, node);
+            r.hi            = std::max(r.hi, node);
+          }
+    };
+    const auto &P = rigid_points_;
     for (std::size_t p = 0; p < P.x.size(); ++p)
       {
-        auto &       r  = rigid_[P.body[p]];
-        const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, r.lp, Sx, dSx);
-        const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, r.lp, Sy, dSy);
-        if (ix < -1 || iy < -1 || ix + S > int(nx_) + 2 || iy + S > int(ny_) + 2)
-          continue; // a rigid point beyond the ghost layer touches no node
-        const std::size_t base = std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
-        const double      m    = P.mass[p];
-        for (int j = 0; j < S; ++j)
-          for (int i = 0; i < S; ++i)
-            {
-              const double w = Sx[i] * Sy[j];
-              if (w <= 0)
-                continue;
-              const std::size_t node = base + std::size_t(j) * row_ + i;
-              r.mass[node] += w * m;
-              r.grad_x[node] += m * dSx[i] * Sy[j] * inv_h_;
-              r.grad_y[node] += m * Sx[i] * dSy[j] * inv_h_;
-              const double dx = x0 + (ix + i) * h - P.x[p], dy = y0 + (iy + j) * h - P.y[p];
-              r.dist[node]    = std::min(r.dist[node], std::sqrt(dx * dx + dy * dy));
-            }
-        r.lo = std::min(r.lo, base);
-        r.hi = std::max(r.hi, base + std::size_t(S - 1) * row_ + S - 1);
+        auto &       r     = rigid_[P.body[p]];
+        const double reach = (1. + r.lp) * h; // support of a point's weights
+        const double x = P.x[p], y = P.y[p], m = P.mass[p];
+        deposit(r, x, y, m);
+        const bool mx = (mirror[0] && x - x0 < reach) || (mirror[1] && x1 - x < reach);
+        const bool my = (mirror[2] && y - y0 < reach) || (mirror[3] && y1 - y < reach);
+        const double xm = x - x0 < reach ? 2 * x0 - x : 2 * x1 - x;
+        const double ym = y - y0 < reach ? 2 * y0 - y : 2 * y1 - y;
+        if (mx)
+          deposit(r, xm, y, m);
+        if (my)
+          deposit(r, x, ym, m);
+        if (mx && my)
+          deposit(r, xm, ym, m);
       }
     for (auto &r : rigid_)
       if (r.lo > r.hi)
@@ -74,6 +103,9 @@ namespace geompm
   void MpmSolver::geo_contact(const double dt)
   {
     const double h = scene_.grid.cell_size;
+    // |grad m_r| below this fraction of rho_r h (its size at the surface is
+    // ~rho_r h) marks a node deep inside a body: no usable normal there
+    const double deep_gradient = 0.1;
     for (auto &R : rigid_)
       {
         const auto & body      = scene_.bodies[R.body];
@@ -106,16 +138,27 @@ namespace geompm
                 // towards the node, i.e. out of the body; SPEC 3 writes
                 // -grad m for the gradient taken at the node.
                 double nx = body.contact_normal[0], ny = body.contact_normal[1];
+                // relative velocity to the rigid body (its v is the centre of mass)
+                const double dvx = n[1] - R.v[0], dvy = n[2] - R.v[1];
                 if (!prescribed)
                   {
                     const double g = std::hypot(R.grad_x[node], R.grad_y[node]);
-                    if (g <= 0)
-                      continue;
+                    if (mr >= c.boundary_threshold * full_mass && g < deep_gradient * full_mass / h)
+                      {
+                        // deep inside the body, where the mass field is flat
+                        // and its gradient gives no normal: soil that got
+                        // here moves with the body (no flow through it)
+                        const double jx = -ms * dvx, jy = -ms * dvy;
+                        R.impulse[0] -= jx;
+                        R.impulse[1] -= jy;
+                        external_work_ += jx * R.v[0] + jy * R.v[1];
+                        n[1] = R.v[0];
+                        n[2] = R.v[1];
+                        continue;
+                      }
                     nx = R.grad_x[node] / g;
                     ny = R.grad_y[node] / g;
                   }
-                // relative velocity to the rigid body (its v is the centre of mass)
-                const double dvx = n[1] - R.v[0], dvy = n[2] - R.v[1];
                 const double dvn = dvx * nx + dvy * ny;
                 if (dvn >= 0 && !c.no_separation)
                   continue; // separating freely
