@@ -211,3 +211,55 @@ def strip_footing(ctx):
     r = ctx.run("strip_footing.prm", "B%d" % n, footing_overrides(n), primary=True)
     ctx.measure("N_steady", result(r, "N_steady"),
                 between(PRANDTL * (1 - tol), PRANDTL * (1 + tol)), PRANDTL)
+
+
+# ---------------------------------------------------------------------------
+# wedge (VERIFICATION.md B): N = V/(s_u L_w), L_w = z tan 30 deg; MPM side,
+# to be compared with our FE (issue 5). The flow is self-similar, so N is
+# the mean over z in [0.015, 0.03] m.
+
+WEDGE_TAN = 0.5773502691896257   # tan 30 deg
+WEDGE_WINDOW = (0.015, 0.03)
+
+
+def wedge_overrides(n_scale, extra=None):
+    """h = 1.25e-3 m * n_scale (n_scale 2 for the quick variant)."""
+    h = 1.25e-3 * n_scale
+    o = {"Grid/Cell size": g(h),
+         "Grid/Number of cells": "%d, %d" % (round(0.125 / h), round(0.125 / h))}
+    o.update(extra or {})
+    return o
+
+
+def wedge_N(run):
+    """(mean N over the window, std/mean) from the series."""
+    s = run.series()
+    z = [-float(v) for v in s["wedge_disp_y"]]
+    V = [float(v) for v in s["wedge_Ny"]]   # V / s_u of the half model
+    N = [V[i] / (z[i] * WEDGE_TAN) for i in range(len(z))
+         if WEDGE_WINDOW[0] <= z[i] <= WEDGE_WINDOW[1]]
+    if not N:
+        return float("nan"), float("nan")
+    mean = sum(N) / len(N)
+    std = (sum((x - mean) ** 2 for x in N) / len(N)) ** 0.5
+    return mean, std / mean
+
+
+@case("wedge", "rigid 60-degree wedge from the surface (smooth and alpha = 0.3)")
+def wedge(ctx):
+    scale = 2 if ctx.quick else 1
+    ctx.resolution = "h = %g m, 0.01 m/s, density scaling 1000" % (1.25e-3 * scale)
+    for key, extra in (("smooth", {}),
+                       ("a03", {"Contact/faces/Tangential": "maximum shear",
+                                "Contact/faces/Adhesion factor": "0.3"})):
+        with ctx.section(key):
+            r = ctx.run("wedge.prm", "%s_h%d" % (key, scale), wedge_overrides(scale, extra),
+                        primary=(key == "smooth"))
+            N, osc = wedge_N(r)
+            # no closed-form reference: FE side by side (issue 5); a rough
+            # interface must not lower the resistance
+            ctx.measure("N_steady_" + key, N, REPORT)
+            ctx.measure("oscillation_" + key, osc, REPORT)
+            if key == "a03":
+                ctx.measure("rough_over_smooth", N / ctx.measured["N_steady_smooth"],
+                            between(1.0, 1.5))

@@ -4,8 +4,10 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -154,7 +156,39 @@ namespace geompm
       prm.declare_entry("Poisson's ratio", "0.3", Patterns::Double(0, 0.5),
                         "nu (below 0.5).");
       prm.declare_entry("Undrained shear strength", "0", Patterns::Double(0),
-                        "s_u [Pa], yield sqrt(J2) = s_u (von Mises).");
+                        "s_u [Pa], yield sqrt(J2) = s_u (von Mises); with a strength "
+                        "law (below) s_um, the strength at the datum and reference rate.");
+      // Strength law (SPEC 4): s_u = (s_um + k z) R(gamma_dot) D(xi)
+      prm.declare_entry("Strength gradient", "0", Patterns::Double(0),
+                        "k [Pa/m]: s_u0 = s_um + k z with z = max(0, Strength datum - y0), "
+                        "y0 the point's initial height.");
+      prm.declare_entry("Strength datum", "0", Patterns::Double(),
+                        "y [m] where z = 0 (usually the soil surface).");
+      prm.declare_entry("Rate law", "none", Patterns::Selection("none|log|power|Herschel-Bulkley"),
+                        "Rate factor R of the moving-average maximum shear strain rate g: "
+                        "none: R = 1; log: R = 1 + mu log10(max(g, g_ref)/g_ref); power: "
+                        "R = (max(g, g_ref)/g_ref)^beta; Herschel-Bulkley: R = 1 + eta "
+                        "(g/g_ref)^beta (s_um then the strength at zero rate).");
+      prm.declare_entry("Rate parameter mu", "0", Patterns::Double(0),
+                        "mu of the log law (strength increase per decade of rate).");
+      prm.declare_entry("Rate exponent beta", "0", Patterns::Double(0),
+                        "beta of the power and Herschel-Bulkley laws.");
+      prm.declare_entry("Rate coefficient eta", "0", Patterns::Double(0),
+                        "eta of the Herschel-Bulkley law.");
+      prm.declare_entry("Reference strain rate", "0", Patterns::Double(0),
+                        "g_ref [1/s], > 0 with a rate law.");
+      prm.declare_entry("Remoulded strength ratio", "1", Patterns::Double(0, 1),
+                        "delta_rem = 1/S_t in (0, 1] of the softening factor D = delta_rem + "
+                        "(1 - delta_rem) exp(-3 xi/xi95) (1 = no softening).");
+      prm.declare_entry("Softening ductility xi95", "inf", Patterns::Anything(),
+                        "xi95: the plastic shear strain for 95 % of the remoulding; a "
+                        "positive number, or inf for no softening.");
+      prm.declare_entry("Rate window steps", "200", Patterns::Integer(1),
+                        "N_t: g is the average of the maximum shear strain increments of "
+                        "the last N_t steps over their time (of all steps while fewer).");
+      prm.declare_entry("Rate averaging", "window", Patterns::Selection("window|exponential"),
+                        "window: the exact moving average (N_t floats per point); "
+                        "exponential: g <- g + (g_k - g)/min(k, N_t) (one double per point).");
       prm.leave_subsection();
     }
 
@@ -521,6 +555,59 @@ namespace geompm
           if (m.type == MaterialType::von_mises && !(m.shear_strength > 0))
             ctx.fail(where + "Undrained shear strength",
                      "a von Mises material needs a positive s_u");
+          {
+            StrengthLaw &l  = m.strength;
+            l.s_um          = m.shear_strength;
+            l.gradient      = prm.get_double("Strength gradient");
+            l.datum         = prm.get_double("Strength datum");
+            const auto law  = prm.get("Rate law");
+            l.rate_law      = law == "log"              ? RateLaw::log :
+                              law == "power"            ? RateLaw::power :
+                              law == "Herschel-Bulkley" ? RateLaw::herschel_bulkley :
+                                                          RateLaw::none;
+            l.mu              = prm.get_double("Rate parameter mu");
+            l.beta            = prm.get_double("Rate exponent beta");
+            l.eta             = prm.get_double("Rate coefficient eta");
+            l.reference_rate  = prm.get_double("Reference strain rate");
+            l.remoulded_ratio = prm.get_double("Remoulded strength ratio");
+            l.window_steps    = prm.get_integer("Rate window steps");
+            l.averaging       = prm.get("Rate averaging") == "exponential" ?
+                                  RateAveraging::exponential :
+                                  RateAveraging::window;
+            const std::string x95 = dealii::Utilities::trim(prm.get("Softening ductility xi95"));
+            std::string       lower;
+            for (const char ch : x95)
+              lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+            if (lower == "inf" || lower == "infinity")
+              l.xi95 = std::numeric_limits<double>::infinity();
+            else
+              {
+                double v = -1;
+                try
+                  {
+                    v = dealii::Utilities::string_to_double(x95);
+                  }
+                catch (...)
+                  {
+                    v = -1;
+                  }
+                if (!(v > 0) || !std::isfinite(v))
+                  ctx.fail(where + "Softening ductility xi95",
+                           "cannot use '" + x95 +
+                             "'; expected a positive number, or inf for no softening");
+                l.xi95 = v;
+              }
+            if (l.rate_law != RateLaw::none && !(l.reference_rate > 0))
+              ctx.fail(where + "Reference strain rate",
+                       "a rate law needs a positive reference strain rate [1/s]");
+            if (!(l.remoulded_ratio > 0))
+              ctx.fail(where + "Remoulded strength ratio",
+                       "expected a value in (0, 1] (delta_rem = 1/S_t; 1 = no softening)");
+            if (m.type != MaterialType::von_mises &&
+                (l.gradient != 0 || l.rate_law != RateLaw::none || l.needs_softening()))
+              ctx.fail(where + "Type", "a strength gradient, rate law or softening needs "
+                                       "Type = von Mises");
+          }
           scene.materials.push_back(m);
           prm.leave_subsection();
         }

@@ -139,7 +139,8 @@ namespace geompm
     f << "  </Collection>\n</VTKFile>\n";
   }
 
-  void write_points_vtu(const std::string &filename, const PointStore &p)
+  void write_points_vtu(const std::string &filename, const PointStore &p,
+                        const std::vector<double> *strength)
   {
     const vtkIdType  n = static_cast<vtkIdType>(p.size());
     vtkNew<vtkPoints> pts;
@@ -191,6 +192,8 @@ namespace geompm
     scalar_field("volume", [&](vtkIdType i) { return p.volume[i]; });
     if (!p.xi.empty())
       scalar_field("plastic_shear_strain", [&](vtkIdType i) { return p.xi[i]; });
+    if (strength)
+      scalar_field("strength", [&](vtkIdType i) { return (*strength)[i]; });
     vtkNew<vtkUnsignedShortArray> body;
     body->SetName("body");
     body->SetNumberOfTuples(n);
@@ -214,16 +217,23 @@ namespace geompm
       throw std::runtime_error("cannot write " + filename);
   }
 
-  void write_points_csv(const std::string &filename, const PointStore &p)
+  void write_points_csv(const std::string &filename, const PointStore &p,
+                        const std::vector<double> *strength)
   {
     std::ofstream f(filename);
     if (!f)
       throw std::runtime_error("cannot write " + filename);
-    f << "id,body,x0,y0,x,y,vx,vy,mass,volume,sxx,syy,sxy,szz,xi\n" << std::setprecision(15);
+    f << "id,body,x0,y0,x,y,vx,vy,mass,volume,sxx,syy,sxy,szz,xi" << (strength ? ",su\n" : "\n")
+      << std::setprecision(15);
     for (std::size_t i = 0; i < p.size(); ++i)
-      f << p.id[i] << ',' << p.body[i] << ',' << p.x0[i] << ',' << p.y0[i] << ',' << p.x[i]
-        << ',' << p.y[i] << ',' << p.vx[i] << ',' << p.vy[i] << ',' << p.mass[i] << ','
-        << p.volume[i] << ',' << p.sxx[i] << ',' << p.syy[i] << ',' << p.sxy[i] << ','
-        << p.szz[i] << ',' << (p.xi.empty() ? 0. : p.xi[i]) << '\n';
+      {
+        f << p.id[i] << ',' << p.body[i] << ',' << p.x0[i] << ',' << p.y0[i] << ',' << p.x[i]
+          << ',' << p.y[i] << ',' << p.vx[i] << ',' << p.vy[i] << ',' << p.mass[i] << ','
+          << p.volume[i] << ',' << p.sxx[i] << ',' << p.syy[i] << ',' << p.sxy[i] << ','
+          << p.szz[i] << ',' << (p.xi.empty() ? 0. : p.xi[i]);
+        if (strength)
+          f << ',' << (*strength)[i];
+        f << '\n';
+      }
   }
 } // namespace geompm

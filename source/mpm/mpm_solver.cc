@@ -106,6 +106,10 @@ namespace geompm
         wave_speed_.push_back(
           std::sqrt(s.p_wave_modulus() / (s.density * scene_.mpm.density_scaling)));
         kind_.push_back(s.type);
+        variable_strength_.push_back(materials_.variable_strength(m));
+        rate_clock_.push_back(materials_.has_rate_history(m) ?
+                                RateClock(materials_.strength(m)) :
+                                RateClock());
       }
 
     const bool history = materials_.any_history();
@@ -192,6 +196,11 @@ namespace geompm
           }
       }
     tiny_mass_ = 1e-12 * min_mass;
+    // Strain-rate history only when a material has a rate law. Points are
+    // created here only, so they all start at step 0 with the clocks; a
+    // point added later would need its own start step.
+    if (materials_.any_rate_history())
+      points_.enable_rate_history(materials_.rate_buffer_slots());
 
     if (force) // surcharge on the outermost point of each column/row
       {
@@ -549,6 +558,9 @@ namespace geompm
       free_face_[f] = scene_.grid.boundary[f] == BoundaryType::free;
     auto &       P         = points_;
     double *     pxi       = P.xi.empty() ? nullptr : P.xi.data();
+    float *      prate_buf = P.rate_buffer.empty() ? nullptr : P.rate_buffer.data();
+    double *     prate     = P.rate_state.empty() ? nullptr : P.rate_state.data();
+    const std::size_t rate_slot_stride = P.size(); // slot-major buffer
     const double *pfx = P.fx.empty() ? nullptr : P.fx.data();
     const double *pfy = P.fy.empty() ? nullptr : P.fy.data();
     constexpr int S   = Shape::stencil;
@@ -581,10 +593,15 @@ namespace geompm
       double s[4] = {P.sxx[p], P.syy[p], P.sxy[p], P.szz[p]};
       if (kind_[mat] == MaterialType::von_mises)
         {
-          const auto & vm  = materials_.von_mises(mat);
-          const double dxi = vm.update(L, dt, s, vm.su);
+          const auto &vm = materials_.von_mises(mat);
+          double      su = vm.su;
+          if (variable_strength_[mat]) // s_u0(z) R(gamma_dot) D(xi), SPEC 4
+            su = step_strength(materials_.strength(mat), rate_clock_[mat], L, dt, P.y0[p],
+                               pxi[p], prate_buf ? prate_buf + p : nullptr, rate_slot_stride,
+                               prate ? prate + p : nullptr);
+          const double dxi = vm.update(L, dt, s, su);
           pxi[p] += dxi;
-          st.plastic += V * vm.su * dxi;
+          st.plastic += V * su * dxi;
         }
       else
         materials_.elastic(mat).update(L, dt, s);
@@ -797,6 +814,9 @@ namespace geompm
       sort_points();
 
     const bool gimp = scene_.mpm.shape_functions == ShapeFunctionType::gimp;
+    for (unsigned m = 0; m < materials_.size(); ++m)
+      if (materials_.has_rate_history(m))
+        rate_clock_[m].begin_step(dt);
     for (auto &r : rigid_)
       r.v = r.velocity(time_ + 0.5 * dt);
     if (scene_.mpm.volumetric_averaging)
@@ -926,6 +946,26 @@ namespace geompm
     return points_.size() ? bytes / points_.size() : 0.;
   }
 
+  std::vector<double> MpmSolver::point_strengths() const
+  {
+    std::vector<double> su;
+    if (!materials_.any_variable_strength())
+      return su;
+    const auto &P = points_;
+    su.assign(P.size(), 0.);
+    for (std::size_t p = 0; p < P.size(); ++p)
+      {
+        const unsigned m = P.material[p];
+        if (kind_[m] != MaterialType::von_mises)
+          continue;
+        su[p] = variable_strength_[m] ?
+                  current_strength(materials_.strength(m), rate_clock_[m], P.y0[p], P.xi[p],
+                                   P.rate_state.empty() ? 0. : P.rate_state[p]) :
+                  materials_.von_mises(m).su;
+      }
+    return su;
+  }
+
   // ------------------------------------------------------------------ output
   std::vector<std::string> MpmSolver::series_columns() const
   {
@@ -1006,7 +1046,8 @@ namespace geompm
     auto &            o = *output_;
     std::ostringstream name;
     name << "points_" << std::setw(5) << std::setfill('0') << o.snapshot_count << ".vtu";
-    write_points_vtu(o.dir + "/" + name.str(), points_);
+    const auto su = point_strengths();
+    write_points_vtu(o.dir + "/" + name.str(), points_, su.empty() ? nullptr : &su);
     o.points_pvd.add(time_, name.str());
     o.last_snapshot_time = time_;
     o.points_pvd.write(o.dir + "/points.pvd");
@@ -1193,7 +1234,10 @@ namespace geompm
         if (snapshots && o.last_snapshot_time < time_)
           write_snapshot();
         if (scene_.output.write_final_points)
-          write_points_csv(o.dir + "/points_final.csv", points_);
+          {
+            const auto su = point_strengths();
+            write_points_csv(o.dir + "/points_final.csv", points_, su.empty() ? nullptr : &su);
+          }
       }
     const double wall = std::chrono::duration<double>(clock::now() - t0).count();
     compute_seconds_ = compute_seconds;

@@ -1,5 +1,8 @@
 #include <geompm/mpm/point_store.h>
 
+#include <algorithm>
+#include <type_traits>
+
 namespace geompm
 {
   namespace
@@ -24,12 +27,45 @@ namespace geompm
           v.swap(t);
         }
     }
+
+    /// Gather of a slot-major buffer (slots rows of n_old values): new
+    /// row i <- old row i gathered by @p order. Row i of the result starts
+    /// at i * m <= i * n_old, so the rows are done in place in order with
+    /// one row of scratch.
+    template <typename T>
+    void gather_rows(std::vector<T> &v, const unsigned slots,
+                     const std::vector<std::uint32_t> &order, const std::size_t n_old)
+    {
+      if (v.empty() || slots == 0)
+        return;
+      const std::size_t m = order.size();
+      std::vector<T>    tmp(m);
+      for (std::size_t i = 0; i < slots; ++i)
+        {
+          const T *row = v.data() + i * n_old;
+          for (std::size_t j = 0; j < m; ++j)
+            tmp[j] = row[order[j]];
+          std::copy(tmp.begin(), tmp.end(), v.begin() + i * m);
+        }
+      v.resize(slots * m);
+    }
   } // namespace
+
+  void PointStore::enable_rate_history(const unsigned slots)
+  {
+    rate_history = true;
+    rate_slots   = slots;
+    rate_state.assign(size(), 0.);
+    rate_state.shrink_to_fit();
+    rate_buffer.assign(size() * std::size_t(slots), 0.f);
+    rate_buffer.shrink_to_fit();
+  }
 
   void PointStore::permute(const std::vector<std::uint32_t> &order, std::vector<double> &scratch)
   {
+    gather_rows(rate_buffer, rate_slots, order, size());
     for (auto *v : {&x, &y, &vx, &vy, &x0, &y0, &mass, &volume, &f00, &f01, &f10, &f11,
-                    &sxx, &syy, &sxy, &szz, &xi, &fx, &fy})
+                    &sxx, &syy, &sxy, &szz, &xi, &rate_state, &fx, &fy})
       gather(*v, order, scratch);
     std::vector<std::uint32_t> t32;
     gather(id, order, t32);
@@ -43,8 +79,9 @@ namespace geompm
   {
     std::size_t b = 0;
     for (const auto *v : {&x, &y, &vx, &vy, &x0, &y0, &mass, &volume, &f00, &f01, &f10, &f11,
-                          &sxx, &syy, &sxy, &szz, &xi, &fx, &fy})
+                          &sxx, &syy, &sxy, &szz, &xi, &rate_state, &fx, &fy})
       b += v->capacity() * sizeof(double);
+    b += rate_buffer.capacity() * sizeof(float);
     b += (id.capacity() + cell.capacity()) * sizeof(std::uint32_t);
     b += (material.capacity() + body.capacity()) * sizeof(std::uint16_t);
     return b;
@@ -73,6 +110,19 @@ namespace geompm
     szz.push_back(0);
     if (with_history)
       xi.push_back(0);
+    if (rate_history)
+      {
+        rate_state.push_back(0);
+        if (rate_slots > 0) // one more column in each slot row
+          {
+            const std::size_t  n = size() - 1;
+            std::vector<float> b(std::size_t(rate_slots) * (n + 1), 0.f);
+            for (std::size_t i = 0; i < rate_slots; ++i)
+              std::copy(rate_buffer.begin() + i * n, rate_buffer.begin() + (i + 1) * n,
+                        b.begin() + i * (n + 1));
+            rate_buffer.swap(b);
+          }
+      }
     if (with_force)
       {
         fx.push_back(0);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <regex>
@@ -253,4 +254,100 @@ TEST(BadInput, OverlappingBodies)
   EXPECT_EQ(run.exit_status, 2);
   EXPECT_NE(run.stderr_text.find("Bodies/lump"), std::string::npos) << run.stderr_text;
   EXPECT_NE(run.stderr_text.find("overlaps body 'soil'"), std::string::npos) << run.stderr_text;
+}
+
+// Strength laws (SPEC 4): the entries are read into the material, and bad
+// values name the file and the entry.
+TEST(Parameters, StrengthLawEntries)
+{
+  const std::string t = replace(valid, "set Undrained shear strength = 1000",
+                                "set Undrained shear strength = 1000\n"
+                                "    set Strength gradient = 1200\n"
+                                "    set Strength datum = 0.5\n"
+                                "    set Rate law = Herschel-Bulkley\n"
+                                "    set Rate exponent beta = 0.3\n"
+                                "    set Rate coefficient eta = 0.5\n"
+                                "    set Reference strain rate = 3e-6\n"
+                                "    set Remoulded strength ratio = 0.2\n"
+                                "    set Softening ductility xi95 = 10\n"
+                                "    set Rate window steps = 50\n"
+                                "    set Rate averaging = exponential");
+  const Scene s = read_scene(write("strength.prm", t));
+  const auto  l = s.materials[0].strength_law();
+  EXPECT_DOUBLE_EQ(l.s_um, 1000);
+  EXPECT_DOUBLE_EQ(l.gradient, 1200);
+  EXPECT_DOUBLE_EQ(l.datum, 0.5);
+  EXPECT_EQ(l.rate_law, RateLaw::herschel_bulkley);
+  EXPECT_DOUBLE_EQ(l.beta, 0.3);
+  EXPECT_DOUBLE_EQ(l.eta, 0.5);
+  EXPECT_DOUBLE_EQ(l.reference_rate, 3e-6);
+  EXPECT_DOUBLE_EQ(l.remoulded_ratio, 0.2);
+  EXPECT_DOUBLE_EQ(l.xi95, 10);
+  EXPECT_EQ(l.window_steps, 50u);
+  EXPECT_EQ(l.averaging, RateAveraging::exponential);
+  // defaults: constant strength
+  const auto d = read_scene(write("ok.prm", valid)).materials[0].strength_law();
+  EXPECT_TRUE(d.is_uniform_constant());
+  EXPECT_EQ(d.window_steps, 200u);
+  EXPECT_EQ(d.averaging, RateAveraging::window);
+  EXPECT_FALSE(std::isfinite(d.xi95));
+  // xi95 = inf by override
+  const auto o = read_scene(write("strength.prm", t), {"Materials/clay/Softening ductility xi95=inf"});
+  EXPECT_FALSE(o.materials[0].strength_law().needs_softening());
+}
+
+TEST(BadInput, NegativeReferenceStrainRate)
+{
+  const std::string base = replace(valid, "set Undrained shear strength = 1000",
+                                   "set Undrained shear strength = 1000\n    set Rate law = log");
+  std::string msg = error_of(base, {"Materials/clay/Reference strain rate=-3e-6"});
+  EXPECT_NE(msg.find("Reference strain rate"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("-3e-6"), std::string::npos) << msg;
+  // a rate law without a reference rate (the default 0)
+  msg = error_of(base);
+  EXPECT_NE(msg.find("bad.prm"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("Materials/clay/Reference strain rate"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("positive reference strain rate"), std::string::npos) << msg;
+}
+
+TEST(BadInput, RemouldedStrengthRatioOutOfRange)
+{
+  std::string msg = error_of(replace(valid, "set Undrained shear strength = 1000",
+                                     "set Undrained shear strength = 1000\n"
+                                     "    set Remoulded strength ratio = 1.5"));
+  EXPECT_NE(msg.find("bad.prm"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("Remoulded strength ratio"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("1.5"), std::string::npos) << msg;
+  msg = error_of(replace(valid, "set Undrained shear strength = 1000",
+                         "set Undrained shear strength = 1000\n"
+                         "    set Remoulded strength ratio = 0"));
+  EXPECT_NE(msg.find("Materials/clay/Remoulded strength ratio"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("(0, 1]"), std::string::npos) << msg;
+}
+
+TEST(BadInput, SofteningDuctilityNotANumber)
+{
+  for (const char *v : {"soft", "0", "-2"})
+    {
+      const std::string msg = error_of(valid, {std::string("Materials/clay/Softening ductility xi95=") + v});
+      EXPECT_NE(msg.find("Materials/clay/Softening ductility xi95"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("inf for no softening"), std::string::npos) << msg;
+    }
+}
+
+TEST(BadInput, StrengthLawOnElasticMaterial)
+{
+  const std::string msg =
+    error_of(replace(valid, "set Type = von Mises", "set Type = elastic"),
+             {"Materials/clay/Rate law=log", "Materials/clay/Reference strain rate=1e-5"});
+  EXPECT_NE(msg.find("Materials/clay/Type"), std::string::npos) << msg;
+}
+
+// The executable rejects a bad strength entry with exit status 2.
+TEST(BadInput, StrengthLawExitStatus)
+{
+  const auto run = run_cli(write("cli_strength.prm", valid), "cli_strength",
+                           "-s \"Materials/clay/Remoulded strength ratio=0\"");
+  EXPECT_EQ(run.exit_status, 2);
+  EXPECT_NE(run.stderr_text.find("Remoulded strength ratio"), std::string::npos) << run.stderr_text;
 }

@@ -3,6 +3,8 @@
 // SceneReader (source/base/scene_reader.cc). No deal.II types here, so every
 // subsystem can include it cheaply.
 
+#include <geompm/material/strength.h>
+
 #include <array>
 #include <string>
 #include <vector>
@@ -54,7 +56,18 @@ namespace geompm
     double       density         = 0; ///< kg/m^3
     double       shear_modulus   = 0; ///< G, Pa
     double       poisson_ratio   = 0; ///< nu
-    double       shear_strength  = 0; ///< s_u, Pa (von Mises)
+    double       shear_strength  = 0; ///< s_u, Pa (von Mises); s_um of the strength law
+    /// Depth profile, rate and softening of s_u (SPEC 4); its s_um is
+    /// ignored (shear_strength is s_um): use strength_law().
+    StrengthLaw strength;
+
+    /// The strength law with s_um = shear_strength.
+    StrengthLaw strength_law() const
+    {
+      StrengthLaw l = strength;
+      l.s_um        = shear_strength;
+      return l;
+    }
 
     double bulk_modulus() const
     {

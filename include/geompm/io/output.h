@@ -68,10 +68,13 @@ namespace geompm
     std::vector<std::pair<double, std::string>> entries_;
   };
 
-  /// The points as VTK vertices with their fields (binary appended, zlib).
-  void write_points_vtu(const std::string &filename, const PointStore &points);
+  /// The points as VTK vertices with their fields (binary appended, zlib);
+  /// with @p strength (one value per point) also the field "strength".
+  void write_points_vtu(const std::string &filename, const PointStore &points,
+                        const std::vector<double> *strength = nullptr);
 
   /// The points as CSV (id, body, x0, y0, x, y, vx, vy, mass, volume,
-  /// sxx, syy, sxy, szz, xi).
-  void write_points_csv(const std::string &filename, const PointStore &points);
+  /// sxx, syy, sxy, szz, xi), with @p strength a last column su.
+  void write_points_csv(const std::string &filename, const PointStore &points,
+                        const std::vector<double> *strength = nullptr);
 } // namespace geompm

@@ -8,6 +8,7 @@
 // Velocity gradient L = {dvx/dx, dvx/dy, dvy/dx, dvy/dy}.
 
 #include <geompm/base/scene.h>
+#include <geompm/material/strength.h>
 
 #include <cmath>
 #include <vector>
@@ -109,10 +110,29 @@ namespace geompm
 
     const ElasticModel & elastic(unsigned i) const { return elastic_[i]; }
     const VonMisesModel &von_mises(unsigned i) const { return von_mises_[i]; }
+    /// The strength law of material i (s_um = its s_u).
+    const StrengthLaw &strength(unsigned i) const { return strength_[i]; }
+    /// True if material i is von Mises with a strength that varies with
+    /// depth, rate or softening (false: the constant s_u of von_mises(i)).
+    bool variable_strength(unsigned i) const
+    {
+      return specs_[i].type == MaterialType::von_mises && !strength_[i].is_uniform_constant();
+    }
+    /// True if material i (von Mises) keeps a strain-rate history.
+    bool has_rate_history(unsigned i) const
+    {
+      return specs_[i].type == MaterialType::von_mises && strength_[i].needs_rate_history();
+    }
+    bool any_variable_strength() const;
+    /// Per-point floats of the window buffers a scene needs: the largest
+    /// N_t over the materials with windowed rate averaging (0 = none).
+    unsigned rate_buffer_slots() const;
+    bool     any_rate_history() const;
 
   private:
     std::vector<MaterialSpec>  specs_;
     std::vector<ElasticModel>  elastic_;
     std::vector<VonMisesModel> von_mises_;
+    std::vector<StrengthLaw>   strength_;
   };
 } // namespace geompm

@@ -56,6 +56,12 @@ namespace geompm
     unsigned long     contact_nodes_visited() const { return contact_nodes_; }
     /// Bytes of all per-point and grid storage divided by the points.
     double bytes_per_point() const;
+    /// The present operative strength s_u of every point (SPEC 4), from its
+    /// state after the last step (0 for points of other than von Mises
+    /// materials); empty when every von Mises material has a constant s_u.
+    std::vector<double> point_strengths() const;
+    /// The moving-average clock of material m (meaningful with a rate law).
+    const RateClock &rate_clock(unsigned m) const { return rate_clock_[m]; }
 
     struct Totals
     {
@@ -147,6 +153,8 @@ namespace geompm
     std::vector<double>              cell_pressure_;
     std::vector<double>       wave_speed_;   // per material
     std::vector<MaterialType> kind_;         // per material
+    std::vector<char>         variable_strength_; // per material: s_u not constant
+    std::vector<RateClock>    rate_clock_;   // per material (used with a rate law)
 
     double        time_ = 0, dt_ = 0;
     unsigned long step_ = 0;
