@@ -399,3 +399,4 @@ def geostatic(ctx):
         ctx.detail("points_checked", n)
 
 import cases_penetration  # noqa: E402,F401  (registers the penetration cases)
+import cases_strength  # noqa: E402,F401  (registers the strength-law cases)

@@ -263,3 +263,53 @@ def wedge(ctx):
             if key == "a03":
                 ctx.measure("rough_over_smooth", N / ctx.measured["N_steady_smooth"],
                             between(1.0, 1.5))
+
+
+# ---------------------------------------------------------------------------
+# pipe_nc (VERIFICATION.md B): on-bottom pipe in NC clay, MPM side (FE side
+# by side in issue 5). N = V/(s_u,invert D), s_u,invert = 3 + 1.2 w kPa.
+
+PIPE_D = 0.8
+
+
+def pipe_overrides(n, extra=None):
+    h = PIPE_D / n
+    o = {"Grid/Cell size": g(h),
+         "Grid/Number of cells": "%d, %d" % (round(4 / h), round(4 / h) + round(0.84 / h))}
+    o.update(extra or {})
+    return o
+
+
+def pipe_N_at(run, w_over_d, half_width=0.02):
+    """Mean N over w/D within +-half_width of w_over_d."""
+    s = run.series()
+    out = []
+    for wy, fy in zip(s["pipe_disp_y"], s["pipe_Fy"]):
+        w = -float(wy)
+        if abs(w / PIPE_D - w_over_d) <= half_width:
+            out.append(2 * float(fy) / ((3000 + 1200 * w) * PIPE_D))
+    return sum(out) / len(out) if out else float("nan")
+
+
+@case("pipe_nc", "on-bottom pipe into NC clay (smooth, Coulomb 0.3, tau_max 0.9 kPa)")
+def pipe_nc(ctx):
+    n = 20 if ctx.quick else 40
+    ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 10" % n
+    values = {}
+    for key, extra in (("smooth", {}),
+                       ("mu03", {"Contact/seabed/Tangential": "Coulomb",
+                                 "Contact/seabed/Friction coefficient": "0.3"}),
+                       ("tau09", {"Contact/seabed/Tangential": "maximum shear",
+                                  "Contact/seabed/Maximum shear stress": "900"})):
+        with ctx.section(key):
+            r = ctx.run("pipe_nc.prm", "%s_D%d" % (key, n), pipe_overrides(n, extra),
+                        primary=(key == "smooth"))
+            for wd, name in ((0.25, "N_w025"), (0.5, "N_w050")):
+                values[(key, name)] = pipe_N_at(r, wd)
+                ctx.measure("%s_%s" % (name, key), values[(key, name)], REPORT)
+    # physics that must hold whatever the reference: a rougher interface
+    # does not lower the resistance, and N grows with depth in NC clay
+    ctx.measure("rough_over_smooth_w050",
+                values[("tau09", "N_w050")] / values[("smooth", "N_w050")], between(1.0, 1.6))
+    ctx.measure("N_growth_smooth",
+                values[("smooth", "N_w050")] / values[("smooth", "N_w025")], between(1.0, 2.0))

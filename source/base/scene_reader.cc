@@ -186,6 +186,9 @@ namespace geompm
       prm.declare_entry("Rate window steps", "200", Patterns::Integer(1),
                         "N_t: g is the average of the maximum shear strain increments of "
                         "the last N_t steps over their time (of all steps while fewer).");
+      prm.declare_entry("Shear modulus follows strength", "false", Patterns::Bool(),
+                        "true: G(z) = G s_u0(z)/s_um (G/s_u constant with depth, K through "
+                        "nu); the time step uses the largest G of the material's points.");
       prm.declare_entry("Rate averaging", "window", Patterns::Selection("window|exponential"),
                         "window: the exact moving average (N_t floats per point); "
                         "exponential: g <- g + (g_k - g)/min(k, N_t) (one double per point).");
@@ -571,6 +574,10 @@ namespace geompm
             l.reference_rate  = prm.get_double("Reference strain rate");
             l.remoulded_ratio = prm.get_double("Remoulded strength ratio");
             l.window_steps    = prm.get_integer("Rate window steps");
+            m.modulus_follows_strength = prm.get_bool("Shear modulus follows strength");
+            if (m.modulus_follows_strength && m.type != MaterialType::von_mises)
+              ctx.fail(where + "Shear modulus follows strength",
+                       "only a von Mises material has a strength for G to follow");
             l.averaging       = prm.get("Rate averaging") == "exponential" ?
                                   RateAveraging::exponential :
                                   RateAveraging::window;

@@ -116,9 +116,16 @@ namespace geompm
           {
             if (c.rigid_body != R.body)
               continue;
-            const double tau_max = c.maximum_shear_stress > 0 ?
-                                     c.maximum_shear_stress :
-                                     c.adhesion_factor * materials_.spec(c.material).shear_strength;
+            const double tau_uniform = c.maximum_shear_stress > 0 ?
+                                         c.maximum_shear_stress :
+                                         c.adhesion_factor * materials_.spec(c.material).shear_strength;
+            // tau_max = alpha s_u with the soil's operative strength at the
+            // node when it varies (depth, rate, softening; SPEC 3, 4)
+            const bool local_strength = c.law == TangentialLaw::maximum_shear &&
+                                        !(c.maximum_shear_stress > 0) &&
+                                        variable_strength_[c.material];
+            if (local_strength)
+              nodal_strength(R, c.material);
             const std::size_t offset = std::size_t(field_of_material_[c.material]) * nodes_per_field_;
             const double soil_full_mass =
               materials_.spec(c.material).density * scene_.mpm.density_scaling * h * h;
@@ -186,6 +193,10 @@ namespace geompm
                         // carries half), so that sum A_i = the contact length
                         const double area =
                           c.shear_area_from_soil ? h * std::min(1., ms / (0.5 * soil_full_mass)) : h;
+                        const double tau_max =
+                          local_strength && interface_weight_[node] > 0 ?
+                            c.adhesion_factor * interface_su_[node] / interface_weight_[node] :
+                            tau_uniform;
                         reduce = std::min(ms * st / dt, tau_max * area) * dt / ms;
                       }
                   }
@@ -202,6 +213,46 @@ namespace geompm
                 n[2] = new_y;
               }
           }
+      }
+  }
+
+  void MpmSolver::nodal_strength(const RigidBody &R, const unsigned material)
+  {
+    // mass-weighted mean of the points' current s_u at the nodes of the
+    // body's range, with bilinear weights (a local average, not a transfer)
+    const std::size_t n = nodes_per_field_;
+    if (interface_su_.size() != n)
+      {
+        interface_su_.assign(n, 0.);
+        interface_weight_.assign(n, 0.);
+      }
+    for (std::size_t i = R.lo; i <= R.hi && R.lo <= R.hi; ++i)
+      interface_su_[i] = interface_weight_[i] = 0.;
+    const auto & P   = points_;
+    const auto & law = materials_.strength(material);
+    const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    for (std::size_t p = 0; p < P.size(); ++p)
+      {
+        if (P.material[p] != material)
+          continue;
+        const double rx = (P.x[p] - x0) * inv_h_, ry = (P.y[p] - y0) * inv_h_;
+        const int    ix = int(std::floor(rx)), iy = int(std::floor(ry));
+        if (ix < -1 || iy < -1 || ix + 1 > int(nx_) + 1 || iy + 1 > int(ny_) + 1)
+          continue;
+        const std::size_t base = std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
+        if (base + row_ + 1 < R.lo || base > R.hi)
+          continue;
+        const double fx = rx - ix, fy = ry - iy;
+        const double su = current_strength(law, rate_clock_[material], P.y0[p], P.xi[p],
+                                           P.rate_state.empty() ? 0. : P.rate_state[p]);
+        const double w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        const std::size_t node[4] = {base, base + 1, base + row_, base + row_ + 1};
+        for (int k = 0; k < 4; ++k)
+          if (node[k] >= R.lo && node[k] <= R.hi)
+            {
+              interface_su_[node[k]] += w[k] * P.mass[p] * su;
+              interface_weight_[node[k]] += w[k] * P.mass[p];
+            }
       }
   }
 

@@ -107,6 +107,7 @@ namespace geompm
           std::sqrt(s.p_wave_modulus() / (s.density * scene_.mpm.density_scaling)));
         kind_.push_back(s.type);
         variable_strength_.push_back(materials_.variable_strength(m));
+        modulus_scaled_.push_back(s.modulus_follows_strength && s.type == MaterialType::von_mises);
         rate_clock_.push_back(materials_.has_rate_history(m) ?
                                 RateClock(materials_.strength(m)) :
                                 RateClock());
@@ -237,6 +238,17 @@ namespace geompm
       throw InputError("error in " + scene_.parameter_file +
                        ": the scene has no deformable body; expected at least one");
 
+    // G(z) following s_u0(z): the wave speed of the stiffest point
+    for (unsigned m = 0; m < materials_.size(); ++m)
+      if (modulus_scaled_[m])
+        {
+          double f = 1;
+          for (std::size_t i = 0; i < points_.size(); ++i)
+            if (points_.material[i] == m)
+              f = std::max(f, materials_.strength(m).initial_strength(points_.y0[i]) /
+                                materials_.spec(m).shear_strength);
+          wave_speed_[m] *= std::sqrt(f);
+        }
     max_signal_speed_ = 0;
     for (std::size_t i = 0; i < points_.size(); ++i)
       max_signal_speed_ =
@@ -599,7 +611,18 @@ namespace geompm
             su = step_strength(materials_.strength(mat), rate_clock_[mat], L, dt, P.y0[p],
                                pxi[p], prate_buf ? prate_buf + p : nullptr, rate_slot_stride,
                                prate ? prate + p : nullptr);
-          const double dxi = vm.update(L, dt, s, su);
+          double dxi;
+          if (modulus_scaled_[mat]) // G(z) = G s_u0(z)/s_um
+            {
+              VonMisesModel local = vm;
+              const double  f     = materials_.strength(mat).initial_strength(P.y0[p]) / vm.su;
+              local.lambda *= f;
+              local.two_g *= f;
+              local.g *= f;
+              dxi = local.update(L, dt, s, su);
+            }
+          else
+            dxi = vm.update(L, dt, s, su);
           pxi[p] += dxi;
           st.plastic += V * su * dxi;
         }
@@ -921,8 +944,12 @@ namespace geompm
         t.kinetic += 0.5 * m * (P.vx[p] * P.vx[p] + P.vy[p] * P.vy[p]);
         const auto & spec = materials_.spec(P.material[p]);
         const double s[4] = {P.sxx[p], P.syy[p], P.sxy[p], P.szz[p]};
-        t.elastic += P.volume[p] *
-                     elastic_energy_density(s, spec.bulk_modulus(), spec.shear_modulus);
+        const double f = modulus_scaled_[P.material[p]] ?
+                           materials_.strength(P.material[p]).initial_strength(P.y0[p]) /
+                             spec.shear_strength :
+                           1.;
+        t.elastic += P.volume[p] * elastic_energy_density(s, f * spec.bulk_modulus(),
+                                                          f * spec.shear_modulus);
       }
     t.plastic_work  = plastic_work_;
     t.gravity_work  = gravity_work_;

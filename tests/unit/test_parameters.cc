@@ -351,3 +351,12 @@ TEST(BadInput, StrengthLawExitStatus)
   EXPECT_EQ(run.exit_status, 2);
   EXPECT_NE(run.stderr_text.find("Remoulded strength ratio"), std::string::npos) << run.stderr_text;
 }
+
+TEST(BadInput, ModulusFollowingStrengthOnElasticMaterial)
+{
+  const std::string msg =
+    error_of(replace(valid, "set Type = von Mises", "set Type = elastic"),
+             {"Materials/clay/Shear modulus follows strength=true"});
+  EXPECT_NE(msg.find("Materials/clay/Shear modulus follows strength"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("von Mises"), std::string::npos) << msg;
+}

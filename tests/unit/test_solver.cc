@@ -167,3 +167,26 @@ TEST(Solver, SurchargeLoadsTheBodyFace)
   // work done by the surcharge is positive (it pushes the surface down)
   EXPECT_GT(solver.totals().external_work, 0.);
 }
+
+// G(z) = G s_u0(z)/s_um: the time step follows the stiffest (deepest) point.
+TEST(Solver, ModulusFollowingStrengthSetsTheTimeStep)
+{
+  Scene s                 = block_scene(1e6, 1000, 0.0);
+  auto &m                 = s.materials[0];
+  m.type                  = MaterialType::von_mises;
+  m.shear_strength        = 1000;
+  m.strength.gradient     = 20000; // Pa/m
+  m.strength.datum        = 0.4;   // the block's top
+  m.modulus_follows_strength = true;
+  MpmSolver solver(s);
+  solver.initialise();
+  // deepest point centre: y0 = 0.2 + h/4 = 0.225, z = 0.175
+  const double f = (1000 + 20000 * 0.175) / 1000;
+  const double c = std::sqrt(f * m.p_wave_modulus() / m.density);
+  EXPECT_NEAR(solver.stable_time_step(), 0.4 * 0.1 / c, 1e-15);
+  m.modulus_follows_strength = false;
+  MpmSolver uniform(s);
+  uniform.initialise();
+  EXPECT_NEAR(uniform.stable_time_step(), 0.4 * 0.1 / std::sqrt(m.p_wave_modulus() / m.density),
+              1e-15);
+}

@@ -60,6 +60,9 @@ namespace geompm
     /// Depth profile, rate and softening of s_u (SPEC 4); its s_um is
     /// ignored (shear_strength is s_um): use strength_law().
     StrengthLaw strength;
+    /// G(z) = shear_modulus * s_u0(z)/s_um (G/s_u constant with depth; K
+    /// follows through nu), for a strength that grows with depth.
+    bool modulus_follows_strength = false;
 
     /// The strength law with s_um = shear_strength.
     StrengthLaw strength_law() const

@@ -146,6 +146,10 @@ namespace geompm
       std::vector<std::uint16_t> body; // index into rigid_
     } rigid_points_;
     double interface_dissipation_ = 0;
+    /// Nodal mean of the soil's current s_u over a body's node range, for
+    /// tau_max = alpha s_u when the strength varies (geo_contact.cc).
+    void                nodal_strength(const RigidBody &R, unsigned material);
+    std::vector<double> interface_su_, interface_weight_;
     // volumetric averaging scratch (only when enabled)
     std::vector<std::vector<double>> cell_sums_;
     std::vector<double>              velocity_gradient_;
@@ -154,6 +158,7 @@ namespace geompm
     std::vector<double>       wave_speed_;   // per material
     std::vector<MaterialType> kind_;         // per material
     std::vector<char>         variable_strength_; // per material: s_u not constant
+    std::vector<char>         modulus_scaled_;    // per material: G(z) = G s_u0(z)/s_um
     std::vector<RateClock>    rate_clock_;   // per material (used with a rate law)
 
     double        time_ = 0, dt_ = 0;

@@ -1,0 +1,91 @@
+"""Strength-law cases (VERIFICATION.md B): the T-bar in rate-dependent clay
+(tbar_rate) and in strain-softening clay (tbar_softening). Full variants at
+the resolutions VERIFICATION.md names (h = D/40 and D/80); quick (CI)
+variants at h = D/10 check that each effect is there and of the right
+size, with tolerances that reflect that resolution."""
+
+from cases import case, g
+from vlib import REPORT, between, lt
+
+TBAR_D = 0.04
+RATE_FE = {"0": 9.95, "005": 12.44, "010": 14.70, "015": 16.97, "020": 19.24}
+RATE_MU = {"0": "0", "005": "0.05", "010": "0.10", "015": "0.15", "020": "0.20"}
+SOFT_FE = {"inf": 9.95, "50": 8.99, "25": 8.21, "15": 7.17, "10": 6.37}
+
+
+def tbar_grid(n, depth_d):
+    """Grid overrides for h = D/n, soil 5D wide and depth_d D deep."""
+    return {"Grid/Number of cells": "%d, %d" % (5 * n, depth_d * n + max(2, n // 5)),
+            "Grid/Cell size": g(TBAR_D / n)}
+
+
+def result(run, key):
+    v = run.summary.get("results", {}).get(key)
+    return float(v) if v is not None else float("nan")
+
+
+@case("tbar_rate", "T-bar in rate-dependent clay, log law mu = 0 ... 0.2 (FE table)")
+def tbar_rate(ctx):
+    n = 10 if ctx.quick else 40
+    ctx.resolution = "h = D/%d, 0.5 D/s, density scaling 1000, N_t = 200" % n
+    keys = ("0", "020") if ctx.quick else tuple(RATE_FE)
+    N = {}
+    for k in keys:
+        with ctx.section("mu" + k):
+            o = tbar_grid(n, 7)
+            o["Materials/clay/Rate parameter mu"] = RATE_MU[k]
+            r = ctx.run("tbar_rate.prm", "mu%s_D%d" % (k, n), o, primary=(k == "0"))
+            N[k] = result(r, "N_steady")
+            fe = RATE_FE[k]
+            if ctx.quick:
+                # h = D/10: rate-independent within 8 % of FE (the reference
+                # MPM is ~7 % off at D/10); the rate effect itself reported
+                # and required to be there
+                target = between(fe * 0.92, fe * 1.08) if k == "0" else REPORT
+            else:
+                target = between(fe * 0.97, fe * 1.03)
+            ctx.measure("N_mu" + k, N[k], target, fe)
+    ctx.measure("rate_gain_mu020", N["020"] / N["0"],
+                between(1.5, 2.3) if ctx.quick else REPORT,
+                RATE_FE["020"] / RATE_FE["0"])
+    if not ctx.quick:
+        # window size: N_t = 100, 200, 500, 1000 at mu = 0.2 within 1 %
+        Nt = {}
+        for steps in (100, 500, 1000):
+            with ctx.section("Nt%d" % steps):
+                o = tbar_grid(n, 7)
+                o["Materials/clay/Rate parameter mu"] = "0.20"
+                o["Materials/clay/Rate window steps"] = str(steps)
+                r = ctx.run("tbar_rate.prm", "Nt%d_D%d" % (steps, n), o)
+                Nt[steps] = result(r, "N_steady")
+        Nt[200] = N["020"]
+        spread = (max(Nt.values()) - min(Nt.values())) / Nt[200]
+        for steps in sorted(Nt):
+            ctx.measure("N_mu020_Nt%d" % steps, Nt[steps], REPORT)
+        ctx.measure("window_spread", spread, lt(0.01))
+
+
+@case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)")
+def tbar_softening(ctx):
+    n = 10 if ctx.quick else 80
+    ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 1000, steady over w/D 2-3" % n
+    keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
+    N = {}
+    for k in keys:
+        with ctx.section("xi" + k):
+            o = tbar_grid(n, 9)
+            o["Materials/clay/Softening ductility xi95"] = k
+            if not ctx.quick:
+                o["Output/Snapshot interval"] = "8"   # w/D = 1, 2, 3 at 0.125 D/s
+            r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
+            N[k] = result(r, "N_steady")
+            fe = SOFT_FE[k]
+            if ctx.quick:
+                target = between(fe * 0.92, fe * 1.08) if k == "inf" else REPORT
+            else:
+                target = between(fe * 0.96, fe * 1.04)
+            ctx.measure("N_xi" + k, N[k], target, fe)
+    # softening must lower the resistance towards (not below) remoulded flow
+    ctx.measure("softening_ratio_xi10", N["10"] / N["inf"],
+                between(0.2, 0.95) if ctx.quick else REPORT,
+                SOFT_FE["10"] / SOFT_FE["inf"])
