@@ -12,7 +12,7 @@ gtest_discover_tests(unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 # Coarse variants of the verification cases (minutes in all).
 foreach(case bar_vibration two_disks objectivity geostatic
              tbar_smooth tbar_rough tbar_penalty stress_ppc
-             block_runout strip_footing)
+             block_runout strip_footing wedge pipe_nc tbar_rate tbar_softening)
   add_test(NAME verification_quick.${case}
            COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run --quick ${case}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
