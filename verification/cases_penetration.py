@@ -293,7 +293,7 @@ def pipe_N_at(run, w_over_d, half_width=0.02):
 
 @case("pipe_nc", "on-bottom pipe into NC clay (smooth, Coulomb 0.3, tau_max 0.9 kPa)")
 def pipe_nc(ctx):
-    n = 20 if ctx.quick else 40
+    n = 10 if ctx.quick else 40   # quick: h = D/10, about a minute in all
     ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 10" % n
     values = {}
     for key, extra in (("smooth", {}),
