@@ -4,7 +4,7 @@ the resolutions VERIFICATION.md names (h = D/40 and D/80); quick (CI)
 variants at h = D/10 check that each effect is there and of the right
 size, with tolerances that reflect that resolution."""
 
-from cases import case, g
+from cases import Sweep, case, g
 from vlib import REPORT, between, lt
 
 TBAR_D = 0.04
@@ -24,7 +24,21 @@ def result(run, key):
     return float(v) if v is not None else float("nan")
 
 
-@case("tbar_rate", "T-bar in rate-dependent clay, log law mu = 0 ... 0.2 (FE table)")
+def rate_sweep_resolutions(quick):
+    return [("D/%d" % n, TBAR_D / n, {"n": n}) for n in ((10, 20) if quick else (10, 20, 40))]
+
+
+def rate_sweep_error(ctx, label, prm):
+    """Error of N at mu = 0.2 against FE 19.24 at h = D/n."""
+    n = prm["n"]
+    o = tbar_grid(n, 7)
+    o["Materials/clay/Rate parameter mu"] = "0.20"
+    r = ctx.run("tbar_rate.prm", "sweep_mu020_D%d" % n, o)
+    return abs(result(r, "N_steady") - RATE_FE["020"]) / RATE_FE["020"], r
+
+
+@case("tbar_rate", "T-bar in rate-dependent clay, log law mu = 0 ... 0.2 (FE table)",
+      sweep=Sweep(rate_sweep_resolutions, rate_sweep_error, "N_mu020_error"))
 def tbar_rate(ctx):
     n = 10 if ctx.quick else 40
     ctx.resolution = "h = D/%d, 0.5 D/s, density scaling 1000, N_t = 200" % n
