@@ -70,7 +70,16 @@ def tbar_smooth(ctx):
             ctx.measure("rate_difference", abs(nf - ns) / ns, lt(0.02))
 
 
-@case("tbar_rough", "rough T-bar (maximum shear alpha = 1 and 0.5)")
+def rough_sweep_error(ctx, label, prm):
+    """Error of N at alpha = 1 against 11.94 at h = D/n."""
+    n = prm["n"]
+    r = ctx.run("tbar_smooth.prm", "sweep_a1_D%d" % n, tbar_overrides(
+        n, {"Contact/bar/Tangential": "maximum shear", "Contact/bar/Adhesion factor": "1"}))
+    return abs(result(r, "N_steady") - N_ROUGH["a1"]) / N_ROUGH["a1"], r
+
+
+@case("tbar_rough", "rough T-bar (maximum shear alpha = 1 and 0.5)",
+      sweep=Sweep(tbar_sweep_resolutions, rough_sweep_error, "N_a1_error"))
 def tbar_rough(ctx):
     n = quick_n(ctx)
     tol = 0.10 if ctx.quick else 0.03
