@@ -90,7 +90,7 @@ def tbar_softening(ctx):
             o = tbar_grid(n, 9)
             o["Materials/clay/Softening ductility xi95"] = k
             if not ctx.quick:
-                o["Output/Snapshot interval"] = "8"   # w/D = 1, 2, 3 at 0.125 D/s
+                o["Output/Snapshot interval"] = "4"   # every w/D = 0.5 at 0.125 D/s
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             N[k] = result(r, "N_steady")
             fe = SOFT_FE[k]
