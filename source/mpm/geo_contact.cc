@@ -112,6 +112,16 @@ namespace geompm
         const bool   prescribed = body.contact_normal[0] != 0 || body.contact_normal[1] != 0;
         const double full_mass = R.density * h * h; // interior node, unit thickness
         R.impulse_time += dt;
+        // set the soil's nodal velocity; its impulse goes to the rigid body
+        // (opposite sign) and the body's work on the soil to external_work
+        auto correct = [&](double *n, const double new_x, const double new_y) {
+          const double jx = n[0] * (new_x - n[1]), jy = n[0] * (new_y - n[2]);
+          R.impulse[0] -= jx;
+          R.impulse[1] -= jy;
+          external_work_ += jx * R.v[0] + jy * R.v[1];
+          n[1] = new_x;
+          n[2] = new_y;
+        };
         for (const auto &c : scene_.contacts)
           {
             if (c.rigid_body != R.body)
@@ -155,12 +165,7 @@ namespace geompm
                         // deep inside the body, where the mass field is flat
                         // and its gradient gives no normal: soil that got
                         // here moves with the body (no flow through it)
-                        const double jx = -ms * dvx, jy = -ms * dvy;
-                        R.impulse[0] -= jx;
-                        R.impulse[1] -= jy;
-                        external_work_ += jx * R.v[0] + jy * R.v[1];
-                        n[1] = R.v[0];
-                        n[2] = R.v[1];
+                        correct(n, R.v[0], R.v[1]);
                         continue;
                       }
                     nx = R.grad_x[node] / g;
@@ -203,14 +208,8 @@ namespace geompm
                 const double wx = st > 0 ? tx / st : 0., wy = st > 0 ? ty / st : 0.;
                 const double new_x = n[1] - cn * nx - reduce * wx;
                 const double new_y = n[2] - cn * ny - reduce * wy;
-                // impulse on the soil; the rigid body receives the opposite
-                const double jx = ms * (new_x - n[1]), jy = ms * (new_y - n[2]);
-                R.impulse[0] -= jx;
-                R.impulse[1] -= jy;
-                external_work_ += jx * R.v[0] + jy * R.v[1];
                 interface_dissipation_ += ms * reduce * (st - 0.5 * reduce);
-                n[1] = new_x;
-                n[2] = new_y;
+                correct(n, new_x, new_y);
               }
           }
       }
