@@ -12,7 +12,8 @@ gtest_discover_tests(unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 # Coarse variants of the verification cases (minutes in all).
 foreach(case bar_vibration two_disks objectivity geostatic
              tbar_smooth tbar_rough tbar_penalty stress_ppc
-             block_runout strip_footing wedge pipe_nc tbar_rate tbar_softening)
+             block_runout strip_footing wedge pipe_nc tbar_rate tbar_softening
+             stress_incompressible)
   add_test(NAME verification_quick.${case}
            COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run --quick ${case}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
@@ -24,11 +25,3 @@ foreach(case bar_vibration two_disks objectivity geostatic
   set_tests_properties(verification.${case} PROPERTIES LABELS verification
                        ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 7200)
 endforeach()
-
-# Full-resolution only (not yet met at the quick resolution h = D/10, see
-# doc/verification-report.md): nu = 0.499.
-add_test(NAME verification.stress_incompressible
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run stress_incompressible
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(verification.stress_incompressible PROPERTIES LABELS verification
-                     ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 7200)
