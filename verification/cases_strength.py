@@ -82,14 +82,20 @@ def tbar_rate(ctx):
 @case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)")
 def tbar_softening(ctx):
     n = 10 if ctx.quick else 80
-    ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 1000, steady over w/D 2-3" % n
+    ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 1000, steady over w/D %s" % (
+        n, "1.5-2" if ctx.quick else "2-3")
     keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
     N = {}
     for k in keys:
         with ctx.section("xi" + k):
             o = tbar_grid(n, 9)
             o["Materials/clay/Softening ductility xi95"] = k
-            if not ctx.quick:
+            if ctx.quick:
+                # CI: to w/D = 2, steady over w/D in [1.5, 2] (half the run time)
+                o["Time/End time"] = "16"
+                o["Results/N_steady/Window"] = "-0.08, -0.06"
+                o["Results/oscillation/Window"] = "-0.08, -0.06"
+            else:
                 o["Output/Snapshot interval"] = "4"   # every w/D = 0.5 at 0.125 D/s
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             N[k] = result(r, "N_steady")
