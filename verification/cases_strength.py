@@ -19,6 +19,16 @@ def tbar_grid(n, depth_d):
             "Grid/Cell size": g(TBAR_D / n)}
 
 
+def fe_target(ctx, fe, tolerance, reference_law):
+    """Full: within the tolerance of FE. Quick (h = D/10): the reference
+    law (no rate effect, no softening) within 8 % of FE (the reference MPM
+    is ~7 % off at D/10); the others reported, their effect checked by a
+    ratio in the case."""
+    if not ctx.quick:
+        return between(fe * (1 - tolerance), fe * (1 + tolerance))
+    return between(fe * 0.92, fe * 1.08) if reference_law else REPORT
+
+
 def result(run, key):
     v = run.summary.get("results", {}).get(key)
     return float(v) if v is not None else float("nan")
@@ -50,15 +60,8 @@ def tbar_rate(ctx):
             o["Materials/clay/Rate parameter mu"] = RATE_MU[k]
             r = ctx.run("tbar_rate.prm", "mu%s_D%d" % (k, n), o, primary=(k == "0"))
             N[k] = result(r, "N_steady")
-            fe = RATE_FE[k]
-            if ctx.quick:
-                # h = D/10: rate-independent within 8 % of FE (the reference
-                # MPM is ~7 % off at D/10); the rate effect itself reported
-                # and required to be there
-                target = between(fe * 0.92, fe * 1.08) if k == "0" else REPORT
-            else:
-                target = between(fe * 0.97, fe * 1.03)
-            ctx.measure("N_mu" + k, N[k], target, fe)
+            ctx.measure("N_mu" + k, N[k], fe_target(ctx, RATE_FE[k], 0.03, k == "0"),
+                        RATE_FE[k])
     ctx.measure("rate_gain_mu020", N["020"] / N["0"],
                 between(1.5, 2.3) if ctx.quick else REPORT,
                 RATE_FE["020"] / RATE_FE["0"])
@@ -99,12 +102,8 @@ def tbar_softening(ctx):
                 o["Output/Snapshot interval"] = "4"   # every w/D = 0.5 at 0.125 D/s
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             N[k] = result(r, "N_steady")
-            fe = SOFT_FE[k]
-            if ctx.quick:
-                target = between(fe * 0.92, fe * 1.08) if k == "inf" else REPORT
-            else:
-                target = between(fe * 0.96, fe * 1.04)
-            ctx.measure("N_xi" + k, N[k], target, fe)
+            ctx.measure("N_xi" + k, N[k], fe_target(ctx, SOFT_FE[k], 0.04, k == "inf"),
+                        SOFT_FE[k])
     # softening must lower the resistance towards (not below) remoulded flow
     ctx.measure("softening_ratio_xi10", N["10"] / N["inf"],
                 between(0.2, 0.95) if ctx.quick else REPORT,
