@@ -5,9 +5,9 @@ variants at h = D/10 check that each effect is there and of the right
 size, with tolerances that reflect that resolution."""
 
 from cases import Sweep, case, g
+from cases_penetration import TBAR_D, result
 from vlib import REPORT, between, lt
 
-TBAR_D = 0.04
 RATE_FE = {"0": 9.95, "005": 12.44, "010": 14.70, "015": 16.97, "020": 19.24}
 RATE_MU = {"0": "0", "005": "0.05", "010": "0.10", "015": "0.15", "020": "0.20"}
 SOFT_FE = {"inf": 9.95, "50": 8.99, "25": 8.21, "15": 7.17, "10": 6.37}
@@ -27,11 +27,6 @@ def fe_target(ctx, fe, tolerance, reference_law):
     if not ctx.quick:
         return between(fe * (1 - tolerance), fe * (1 + tolerance))
     return between(fe * 0.92, fe * 1.08) if reference_law else REPORT
-
-
-def result(run, key):
-    v = run.summary.get("results", {}).get(key)
-    return float(v) if v is not None else float("nan")
 
 
 def rate_sweep_resolutions(quick):
