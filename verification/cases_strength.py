@@ -60,6 +60,25 @@ def tbar_rate(ctx):
     ctx.measure("rate_gain_mu020", N["020"] / N["0"],
                 between(1.5, 2.3) if ctx.quick else REPORT,
                 RATE_FE["020"] / RATE_FE["0"])
+    # interface: tau_max = alpha x the soil's initial s_u0 (a fixed limiting
+    # shear stress, as an FE contact with TAUMAX would have) instead of its
+    # current, rate-enhanced strength; it must lower N at mu = 0.2
+    with ctx.section("mu020_initial_interface"):
+        o = tbar_grid(n, 7)
+        o["Materials/clay/Rate parameter mu"] = "0.20"
+        o["Contact/bar/Interface strength"] = "initial"
+        r = ctx.run("tbar_rate.prm", "mu020_initial_D%d" % n, o)
+        ctx.measure("N_mu020_initial_interface", result(r, "N_steady"),
+                    lt(N["020"]), RATE_FE["020"])
+    # inertia (J number check): the physical rate is fixed, so only the
+    # density scaling can lower J = rho v^2 / s_u0 (0.082 at x1000)
+    with ctx.section("mu0_scaling100"):
+        o = tbar_grid(n, 7)
+        o["Materials/clay/Rate parameter mu"] = "0"
+        o["MPM/Density scaling factor"] = "100"
+        r = ctx.run("tbar_rate.prm", "mu0_ds100_D%d" % n, o)
+        ctx.measure("N_mu0_scaling100", result(r, "N_steady"),
+                    fe_target(ctx, RATE_FE["0"], 0.03, True), RATE_FE["0"])
     if not ctx.quick:
         # window size: N_t = 100, 200, 500, 1000 at mu = 0.2 within 1 %
         Nt = {}

@@ -264,6 +264,11 @@ namespace geompm
                         "alpha: tau_max = alpha s_u (maximum shear).");
       prm.declare_entry("Maximum shear stress", "0", Patterns::Double(0),
                         "A given tau_max [Pa] instead of alpha s_u (0 = use alpha s_u).");
+      prm.declare_entry("Interface strength", "current", Patterns::Selection("current|initial"),
+                        "The s_u of tau_max = alpha s_u when the soil's strength varies: "
+                        "current: the soil's operative strength at the node (depth, rate "
+                        "and softening); initial: its initial strength s_u0(z) at the node "
+                        "(depth only, as a fixed limiting shear stress of an FE contact).");
       prm.declare_entry("Penalty", "true", Patterns::Bool(),
                         "Penalty factor f_p = (1 - min(s', h)/h)^K on the normal "
                         "correction (false: plain Bardenhagen contact).");
@@ -859,6 +864,7 @@ namespace geompm
           c.friction_coefficient = prm.get_double("Friction coefficient");
           c.adhesion_factor      = prm.get_double("Adhesion factor");
           c.maximum_shear_stress = prm.get_double("Maximum shear stress");
+          c.interface_initial_strength = prm.get("Interface strength") == "initial";
           c.penalty              = prm.get_bool("Penalty");
           c.penalty_power        = prm.get_double("Penalty power");
           c.penalty_complement   = prm.get("Penalty form") == "complement";

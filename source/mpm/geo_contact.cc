@@ -133,9 +133,11 @@ namespace geompm
             // node when it varies (depth, rate, softening; SPEC 3, 4)
             const bool local_strength = c.law == TangentialLaw::maximum_shear &&
                                         !(c.maximum_shear_stress > 0) &&
-                                        variable_strength_[c.material];
+                                        variable_strength_[c.material] &&
+                                        !(c.interface_initial_strength &&
+                                          materials_.strength(c.material).gradient == 0);
             if (local_strength)
-              nodal_strength(R, c.material);
+              nodal_strength(R, c.material, c.interface_initial_strength);
             const std::size_t offset = std::size_t(field_of_material_[c.material]) * nodes_per_field_;
             const double soil_full_mass =
               materials_.spec(c.material).density * scene_.mpm.density_scaling * h * h;
@@ -215,9 +217,10 @@ namespace geompm
       }
   }
 
-  void MpmSolver::nodal_strength(const RigidBody &R, const unsigned material)
+  void MpmSolver::nodal_strength(const RigidBody &R, const unsigned material,
+                                 const bool initial)
   {
-    // mass-weighted mean of the points' current s_u at the nodes of the
+    // mass-weighted mean of the points' current (or initial) s_u at the nodes of the
     // body's range, with bilinear weights (a local average, not a transfer)
     const std::size_t n = nodes_per_field_;
     if (interface_su_.size() != n)
@@ -242,8 +245,10 @@ namespace geompm
         if (base + row_ + 1 < R.lo || base > R.hi)
           continue;
         const double fx = rx - ix, fy = ry - iy;
-        const double su = current_strength(law, rate_clock_[material], P.y0[p], P.xi[p],
-                                           P.rate_state.empty() ? 0. : P.rate_state[p]);
+        const double su =
+          initial ? law.initial_strength(P.y0[p]) :
+                    current_strength(law, rate_clock_[material], P.y0[p], P.xi[p],
+                                     P.rate_state.empty() ? 0. : P.rate_state[p]);
         const double w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
         const std::size_t node[4] = {base, base + 1, base + row_, base + row_ + 1};
         for (int k = 0; k < 4; ++k)

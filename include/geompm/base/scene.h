@@ -175,6 +175,10 @@ namespace geompm
     double        friction_coefficient = 0;  ///< Coulomb mu
     double        adhesion_factor      = 1;  ///< alpha: tau_max = alpha s_u
     double        maximum_shear_stress = 0;  ///< given tau_max (0: alpha s_u)
+    /// maximum shear with alpha s_u: s_u is the soil's initial strength
+    /// s_u0(z) at the node (no rate factor, no softening) instead of its
+    /// current operative strength
+    bool          interface_initial_strength = false;
     bool          penalty              = true;
     double        penalty_power        = 6;  ///< K
     /// f_p = 1 - (s'/h)^K (-> Bardenhagen as K -> infinity) instead of

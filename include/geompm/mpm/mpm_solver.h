@@ -148,7 +148,7 @@ namespace geompm
     double interface_dissipation_ = 0;
     /// Nodal mean of the soil's current s_u over a body's node range, for
     /// tau_max = alpha s_u when the strength varies (geo_contact.cc).
-    void                nodal_strength(const RigidBody &R, unsigned material);
+    void                nodal_strength(const RigidBody &R, unsigned material, bool initial);
     std::vector<double> interface_su_, interface_weight_;
     // volumetric averaging scratch (only when enabled)
     std::vector<std::vector<double>> cell_sums_;
