@@ -81,6 +81,14 @@ namespace geompm
       prm.declare_entry("Fixed time step", "0", Patterns::Double(0),
                         "Use this dt instead of the CFL step (0 = CFL step). "
                         "The run stops if it exceeds the CFL limit.");
+      prm.declare_entry("Stop speed", "0", Patterns::Double(0),
+                        "Stop detection [m/s]: the run ends once every deformable point "
+                        "has moved slower than this (series.csv max_speed: the grid "
+                        "velocity at the point, checked at the series rows) for Stop "
+                        "duration; summary.json gets "
+                        "results/stop_time, the start of that rest (0 = off).");
+      prm.declare_entry("Stop duration", "1", Patterns::Double(0),
+                        "Simulated time [s] the points must stay below Stop speed.");
       prm.leave_subsection();
     }
 
@@ -127,7 +135,12 @@ namespace geompm
                         "Submerged unit weight gamma' [N/m^3].");
       prm.declare_entry("K0", "1", Patterns::Double(0), "Earth pressure coefficient.");
       prm.declare_entry("Surface level", "0", Patterns::Double(),
-                        "y of the soil surface [m].");
+                        "y of the soil surface at x = 0 [m].");
+      prm.declare_entry("Surface angle", "0", Patterns::Double(-89, 89),
+                        "Inclination of the surface [degrees], rising to the right when "
+                        "positive: sigma_n = gamma' d with d the depth normal to it, "
+                        "sigma_t = sigma_zz = K0 sigma_n, rotated to x, y (a soil layer "
+                        "parallel to a physical slope; give gamma' cos(angle)).");
       prm.leave_subsection();
       prm.enter_subsection("Surcharge");
       prm.declare_entry("Body", "", Patterns::Anything(),
@@ -237,6 +250,11 @@ namespace geompm
       prm.declare_entry("Contact normal", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
                         "Rigid bodies: prescribed contact normal pointing out of the "
                         "body (0, 0 = from the nodal mass gradient).");
+      prm.declare_entry("Front direction", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
+                        "Deformable bodies: direction of the front-toe probe; series.csv "
+                        "gets <body>_front (displacement of the foremost point along it) "
+                        "and <body>_front_vel (its rate of change between series rows) "
+                        "(0, 0 = none).");
       prm.declare_entry("Reaction normalisation", "0, 1, 1",
                         Patterns::List(Patterns::Double(0), 3, 3),
                         "Rigid bodies: s_u, L and a symmetry factor for N = F/(s_u L) "
@@ -280,10 +298,14 @@ namespace geompm
       prm.declare_entry("Boundary node mass threshold", "0.51", Patterns::Double(0, 1),
                         "Boundary nodes of the rigid body: nodal mass below this "
                         "fraction of rho h^2.");
-      prm.declare_entry("Shear area", "cell", Patterns::Selection("cell|soil cover"),
+      prm.declare_entry("Shear area", "cell", Patterns::Selection("cell|soil cover|mass gradient"),
                         "Interface area of a boundary node for the maximum shear force: "
                         "cell: A = h (SPEC 3); soil cover: A = h min(1, m_s/(rho_s h^2/2)), "
-                        "so nodes at the end of a contact count by the soil they carry.");
+                        "so nodes at the end of a contact count by the soil they carry; "
+                        "mass gradient: A = |grad m_r|/rho_r at every contact node, the "
+                        "length of the body's surface its shape function covers (sums to "
+                        "the contact length on a surface inclined to the grid), times the "
+                        "soil's cover m_s/(rho_s (h^2 - m_r/rho_r)) of the rest of its support.");
       prm.declare_entry("No separation", "false", Patterns::Bool(),
                         "Hold the normal constraint both ways (slide on a seabed).");
       prm.leave_subsection();
@@ -293,8 +315,8 @@ namespace geompm
     {
       prm.enter_subsection(name);
       prm.declare_entry("Column", "", Patterns::Anything(), "A series.csv column.");
-      prm.declare_entry("Kind", "mean", Patterns::Selection("mean|final|peak|min|std_over_mean"),
-                        "Statistic over the rows in the window.");
+      prm.declare_entry("Kind", "mean", Patterns::Selection("mean|final|peak|peak_time|min|std_over_mean"),
+                        "Statistic over the rows in the window (peak_time: the time of the peak).");
       prm.declare_entry("Window column", "", Patterns::Anything(),
                         "Column that selects the rows (empty = all rows).");
       prm.declare_entry("Window", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
@@ -316,6 +338,9 @@ namespace geompm
                         "Write the background grid (nodal mass, velocity) with each snapshot.");
       prm.declare_entry("Write final points", "false", Patterns::Bool(),
                         "Write points_final.csv at the end.");
+      prm.declare_entry("Snapshot CSV", "false", Patterns::Bool(),
+                        "Also write points_NNNNN.csv (the columns of points_final.csv) "
+                        "with each snapshot, for scripts.");
       prm.declare_entry("Progress interval", "2", Patterns::Double(0),
                         "Wall seconds between progress lines (0 = silent).");
       prm.leave_subsection();
@@ -510,6 +535,8 @@ namespace geompm
       scene.time.cfl             = prm.get_double("CFL number");
       scene.time.max_steps       = prm.get_integer("Maximum steps");
       scene.time.fixed_time_step = prm.get_double("Fixed time step");
+      scene.time.stop_speed      = prm.get_double("Stop speed");
+      scene.time.stop_duration   = prm.get_double("Stop duration");
       if (!(scene.time.end_time > 0))
         ctx.fail("Time/End time", "expected a positive time");
       if (!(scene.time.cfl > 0) && scene.time.fixed_time_step == 0)
@@ -775,7 +802,15 @@ namespace geompm
           b.initial_velocity = {{v[0], v[1]}};
           const auto s       = doubles(prm.get("Initial stress"));
           b.initial_stress   = {{s[0], s[1], s[2], s[3]}};
+          {
+            const auto   d   = doubles(prm.get("Front direction"));
+            const double len = std::hypot(d[0], d[1]);
+            b.front_direction = len > 0 ? std::array<double, 2>{{d[0] / len, d[1] / len}} :
+                                          std::array<double, 2>{{0., 0.}};
+          }
           b.rigid = scene.materials[b.material_index].type == MaterialType::rigid;
+          if (b.rigid && (b.front_direction[0] != 0 || b.front_direction[1] != 0))
+            ctx.fail(where + "Front direction", "a front-toe probe needs a deformable body");
           if (b.points_per_cell == 0)
             b.points_per_cell = b.rigid ? 4 : 2;
           {
@@ -821,6 +856,7 @@ namespace geompm
         scene.geostatic.unit_weight   = prm.get_double("Unit weight");
         scene.geostatic.k0            = prm.get_double("K0");
         scene.geostatic.surface_level = prm.get_double("Surface level");
+        scene.geostatic.surface_angle = prm.get_double("Surface angle");
         for (const auto &b : scene.geostatic.bodies)
           if (!body_index.count(b))
             ctx.fail("Loads/Geostatic/Bodies", "unknown body '" + b + "'");
@@ -871,6 +907,7 @@ namespace geompm
           c.boundary_threshold   = prm.get_double("Boundary node mass threshold");
           c.no_separation        = prm.get_bool("No separation");
           c.shear_area_from_soil = prm.get("Shear area") == "soil cover";
+          c.shear_area_from_gradient = prm.get("Shear area") == "mass gradient";
           if (c.law == TangentialLaw::maximum_shear && c.maximum_shear_stress == 0 &&
               scene.materials[c.material].shear_strength <= 0)
             ctx.fail(where + "Maximum shear stress",
@@ -927,6 +964,7 @@ namespace geompm
       scene.output.snapshot_interval  = prm.get_double("Snapshot interval");
       scene.output.write_grid         = prm.get_bool("Write grid");
       scene.output.write_final_points = prm.get_bool("Write final points");
+      scene.output.snapshot_csv       = prm.get_bool("Snapshot CSV");
       scene.output.progress_interval  = prm.get_double("Progress interval");
       prm.leave_subsection();
       if (scene.output.directory.empty())

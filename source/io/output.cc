@@ -218,13 +218,14 @@ namespace geompm
   }
 
   void write_points_csv(const std::string &filename, const PointStore &p,
-                        const std::vector<double> *strength)
+                        const std::vector<double> *strength,
+                        const std::array<std::vector<double>, 2> *grid_velocity)
   {
     std::ofstream f(filename);
     if (!f)
       throw std::runtime_error("cannot write " + filename);
-    f << "id,body,x0,y0,x,y,vx,vy,mass,volume,sxx,syy,sxy,szz,xi" << (strength ? ",su\n" : "\n")
-      << std::setprecision(15);
+    f << "id,body,x0,y0,x,y,vx,vy,mass,volume,sxx,syy,sxy,szz,xi" << (strength ? ",su" : "")
+      << (grid_velocity ? ",vgx,vgy\n" : "\n") << std::setprecision(15);
     for (std::size_t i = 0; i < p.size(); ++i)
       {
         f << p.id[i] << ',' << p.body[i] << ',' << p.x0[i] << ',' << p.y0[i] << ',' << p.x[i]
@@ -233,6 +234,8 @@ namespace geompm
           << p.szz[i] << ',' << (p.xi.empty() ? 0. : p.xi[i]);
         if (strength)
           f << ',' << (*strength)[i];
+        if (grid_velocity)
+          f << ',' << (*grid_velocity)[0][i] << ',' << (*grid_velocity)[1][i];
         f << '\n';
       }
   }

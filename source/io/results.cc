@@ -16,12 +16,17 @@ namespace geompm
     const int win = spec.window_column.empty() ? -1 : find(spec.window_column);
     if (col < 0 || (!spec.window_column.empty() && win < 0))
       return std::nan("");
-    std::vector<double> v;
+    std::vector<double> v, t;
     for (const auto &row : rows)
       if (win < 0 || (row[win] >= spec.window_from && row[win] <= spec.window_to))
-        v.push_back(spec.scale * row[col]);
+        {
+          v.push_back(spec.scale * row[col]);
+          t.push_back(row[0]); // the time column
+        }
     if (v.empty())
       return std::nan("");
+    if (spec.kind == "peak_time")
+      return t[std::max_element(v.begin(), v.end()) - v.begin()];
     if (spec.kind == "final")
       return v.back();
     if (spec.kind == "peak")

@@ -193,13 +193,25 @@ namespace geompm
                   {
                     if (c.law == TangentialLaw::coulomb)
                       reduce = std::min(st, c.friction_coefficient * std::abs(cn));
-                    else if (c.law == TangentialLaw::maximum_shear && boundary_node)
+                    else if (c.law == TangentialLaw::maximum_shear &&
+                             (boundary_node || c.shear_area_from_gradient))
                       {
                         // interface area A_i = h (SPEC 3), or h times the soil's
                         // cover of the node (a node half under a block's end
-                        // carries half), so that sum A_i = the contact length
+                        // carries half), so that sum A_i = the contact length;
+                        // or |grad m_r|/rho_r = |closed integral of N_i n ds| over
+                        // the body's surface, whose sum over the nodes is the
+                        // surface length whatever the surface's slope to the
+                        // grid (every contact node, interior ones get ~0),
+                        // times the soil's cover of the node's support outside
+                        // the body, m_s / (rho_s (h^2 - m_r/rho_r))
                         const double area =
-                          c.shear_area_from_soil ? h * std::min(1., ms / (0.5 * soil_full_mass)) : h;
+                          c.shear_area_from_gradient ?
+                            std::hypot(R.grad_x[node], R.grad_y[node]) * h * h / full_mass *
+                              std::min(1., ms / (soil_full_mass *
+                                                 std::max(1e-3, 1. - mr / full_mass))) :
+                          c.shear_area_from_soil ? h * std::min(1., ms / (0.5 * soil_full_mass)) :
+                                                   h;
                         const double tau_max =
                           local_strength && interface_weight_[node] > 0 ?
                             c.adhesion_factor * interface_su_[node] / interface_weight_[node] :

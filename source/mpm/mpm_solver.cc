@@ -41,14 +41,26 @@ namespace geompm
     unsigned     snapshot_count = 0;
     double       last_series_time = -1, last_snapshot_time = -1;
     std::vector<std::vector<double>> rows; ///< series.csv in memory, for the results
+    std::vector<double> front0;     ///< initial front position of each body (probe)
+    std::vector<double> last_front; ///< at the last row
+    double last_front_time = 0;
+    double max_speed  = 0;          ///< of the deformable points, at the last row
+    double rest_start = -1;         ///< stop detection: time the rest began (-1: moving)
+    bool   at_rest    = false;      ///< stop detection fired
   };
 
   namespace
   {
+    bool has_front_probe(const BodySpec &b)
+    {
+      return !b.rigid && (b.front_direction[0] != 0 || b.front_direction[1] != 0);
+    }
+
     /// Per-chunk results of grid_to_points.
     struct ChunkStats
     {
       double max_signal = 0, plastic = 0, gravity = 0, external = 0;
+      double max_motion2 = 0; ///< largest |grid velocity at a point|^2 (what moves it)
       bool   bad = false, lost = false, wall = false;
     };
 
@@ -182,10 +194,19 @@ namespace geompm
             points_.vy[i] = sp.vy;
             if (geostatic)
               {
-                const double depth = std::max(0., scene_.geostatic.surface_level - sp.y);
-                const double sv    = -scene_.geostatic.unit_weight * depth;
-                points_.syy[i]     = sv;
-                points_.sxx[i] = points_.szz[i] = scene_.geostatic.k0 * sv;
+                // depth normal to the surface line through (0, level) at
+                // angle a; sigma_n along n = (-sin a, cos a), K0 sigma_n
+                // along t = (cos a, sin a) and out of plane
+                const double a  = scene_.geostatic.surface_angle * M_PI / 180.;
+                const double ca = std::cos(a), sa = std::sin(a);
+                const double depth =
+                  std::max(0., (scene_.geostatic.surface_level + sp.x * std::tan(a) - sp.y) * ca);
+                const double sn = -scene_.geostatic.unit_weight * depth;
+                const double st = scene_.geostatic.k0 * sn;
+                points_.sxx[i]  = st * ca * ca + sn * sa * sa;
+                points_.syy[i]  = st * sa * sa + sn * ca * ca;
+                points_.sxy[i]  = (st - sn) * ca * sa;
+                points_.szz[i]  = st;
               }
             else
               {
@@ -706,6 +727,7 @@ namespace geompm
                 velocity_gradient_[4 * p + q] = L[q];
             }
           const double ux = dt * vpx, uy = dt * vpy;
+          st.max_motion2  = std::max(st.max_motion2, vpx * vpx + vpy * vpy);
           const double x = (P.x[p] += ux), y = (P.y[p] += uy);
           const double mt = P.mass[p] * inv_scale;
           st.gravity += mt * (gx * ux + gy * uy);
@@ -773,9 +795,13 @@ namespace geompm
     max_signal_speed_ = 0;
     for (const auto &r : rigid_)
       max_signal_speed_ = std::max(max_signal_speed_, max_wave_speed() + std::hypot(r.v[0], r.v[1]));
+    if (pass != g2p_velocity)
+      max_motion_speed_ = 0;
     for (const auto &st : stats)
       {
         max_signal_speed_ = std::max(max_signal_speed_, st.max_signal);
+        if (pass != g2p_velocity)
+          max_motion_speed_ = std::max(max_motion_speed_, std::sqrt(st.max_motion2));
         plastic_work_ += st.plastic;
         gravity_work_ += st.gravity;
         external_work_ += st.external;
@@ -973,6 +999,42 @@ namespace geompm
     return points_.size() ? bytes / points_.size() : 0.;
   }
 
+  template <class Shape>
+  std::array<std::vector<double>, 2> MpmSolver::interpolate_grid_velocity() const
+  {
+    const auto & P  = points_;
+    const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    constexpr int S = Shape::stencil;
+    std::array<std::vector<double>, 2> v{{std::vector<double>(P.size(), 0.),
+                                          std::vector<double>(P.size(), 0.)}};
+    for (std::size_t p = 0; p < P.size(); ++p)
+      {
+        double       Sx[S], dSx[S], Sy[S], dSy[S];
+        const double lp = lp_of_body_[P.body[p]];
+        const int    ix = Shape::weights((P.x[p] - x0) * inv_h_, lp, Sx, dSx);
+        const int    iy = Shape::weights((P.y[p] - y0) * inv_h_, lp, Sy, dSy);
+        if (ix < -1 || iy < -1 || ix + S > int(nx_) + 2 || iy + S > int(ny_) + 2)
+          continue; // outside the padded grid (a point leaving it)
+        const std::size_t base = std::size_t(field_of_material_[P.material[p]]) * nodes_per_field_ +
+                                 std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
+        for (int j = 0; j < S; ++j)
+          for (int i = 0; i < S; ++i)
+            {
+              const double *n = &nodes_[node_stride * (base + std::size_t(j) * row_ + i)];
+              v[0][p] += Sx[i] * Sy[j] * n[1];
+              v[1][p] += Sx[i] * Sy[j] * n[2];
+            }
+      }
+    return v;
+  }
+
+  std::array<std::vector<double>, 2> MpmSolver::point_grid_velocities() const
+  {
+    return scene_.mpm.shape_functions == ShapeFunctionType::gimp ?
+             interpolate_grid_velocity<GimpShape>() :
+             interpolate_grid_velocity<LinearShape>();
+  }
+
   std::vector<double> MpmSolver::point_strengths() const
   {
     std::vector<double> su;
@@ -1001,8 +1063,12 @@ namespace geompm
                                   "plastic_work", "gravity_work", "external_work",
                                   "energy_balance_error"};
     c.insert(c.begin() + 12, "interface_dissipation");
+    c.push_back("max_speed");
     for (const auto &b : scene_.bodies)
       {
+        if (has_front_probe(b))
+          for (const char *q : {"_front", "_front_vel"})
+            c.push_back(b.name + q);
         for (const char *q : {"_disp_x", "_disp_y", "_vel_x", "_vel_y"})
           c.push_back(b.name + q);
         if (b.rigid)
@@ -1027,6 +1093,7 @@ namespace geompm
                                t.interface_dissipation, t.balance_error};
     const unsigned nb = scene_.bodies.size();
     std::vector<double> m(nb, 0), ux(nb, 0), uy(nb, 0), px(nb, 0), py(nb, 0);
+    std::vector<double> front(nb, -std::numeric_limits<double>::infinity());
     const auto &P = points_;
     for (std::size_t p = 0; p < P.size(); ++p)
       {
@@ -1036,11 +1103,32 @@ namespace geompm
         uy[b] += P.mass[p] * (P.y[p] - P.y0[p]);
         px[b] += P.mass[p] * P.vx[p];
         py[b] += P.mass[p] * P.vy[p];
+        const auto &d = scene_.bodies[b].front_direction;
+        front[b]      = std::max(front[b], P.x[p] * d[0] + P.y[p] * d[1]);
       }
+    // the largest speed with which a point moved in the last step: the
+    // grid velocity at the point, which moves it (a FLIP point velocity
+    // can keep a grid-invisible oscillation long after the flow stopped)
+    output_->max_speed = max_motion_speed_;
+    row.push_back(output_->max_speed);
+    // front-toe probe: the foremost point along d; its velocity as the
+    // change of that position since the last row
+    if (output_->front0.empty())
+      {
+        output_->front0     = front;
+        output_->last_front = front;
+        output_->last_front_time = time_;
+      }
+    const double since_last = time_ - output_->last_front_time;
     unsigned r = 0;
     for (unsigned b = 0; b < nb; ++b)
       {
         const auto &body = scene_.bodies[b];
+        if (has_front_probe(body))
+          {
+            row.push_back(front[b] - output_->front0[b]);
+            row.push_back(since_last > 0 ? (front[b] - output_->last_front[b]) / since_last : 0.);
+          }
         if (body.rigid)
           {
             auto &R = rigid_[r++];
@@ -1064,6 +1152,8 @@ namespace geompm
         for (double v : {ux[b] * inv, uy[b] * inv, px[b] * inv, py[b] * inv})
           row.push_back(v);
       }
+    output_->last_front      = front;
+    output_->last_front_time = time_;
     output_->series.write_row(row);
     output_->rows.push_back(row);
   }
@@ -1076,6 +1166,13 @@ namespace geompm
     const auto su = point_strengths();
     write_points_vtu(o.dir + "/" + name.str(), points_, su.empty() ? nullptr : &su);
     o.points_pvd.add(time_, name.str());
+    if (scene_.output.snapshot_csv)
+      {
+        std::ostringstream csv;
+        csv << "points_" << std::setw(5) << std::setfill('0') << o.snapshot_count << ".csv";
+        const auto vg = point_grid_velocities();
+        write_points_csv(o.dir + "/" + csv.str(), points_, su.empty() ? nullptr : &su, &vg);
+      }
     o.last_snapshot_time = time_;
     o.points_pvd.write(o.dir + "/points.pvd");
     if (scene_.output.write_grid)
@@ -1160,6 +1257,13 @@ namespace geompm
       .add("final_mass", t.mass);
     for (const auto &spec : scene_.results)
       r.add(spec.name, named_result(spec, cols, output_->rows));
+    if (scene_.time.stop_speed > 0)
+      {
+        if (output_->at_rest)
+          r.add("stop_time", output_->rest_start);
+        else
+          r.add_null("stop_time");
+      }
     j.add("results", r);
     j.add("rigid_points", rigid_points_.x.size());
     j.write(output_->dir + "/summary.json");
@@ -1232,6 +1336,24 @@ namespace geompm
             write_series_row();
             while (o.next_series <= time_ * (1 + 1e-12))
               o.next_series += scene_.output.series_interval;
+            // stop detection at the series rows: every deformable point
+            // slower than Stop speed for Stop duration
+            if (scene_.time.stop_speed > 0)
+              {
+                if (o.max_speed >= scene_.time.stop_speed)
+                  o.rest_start = -1;
+                else if (o.rest_start < 0)
+                  o.rest_start = time_;
+                if (o.rest_start >= 0 && time_ - o.rest_start >= scene_.time.stop_duration)
+                  {
+                    o.at_rest = true;
+                    message   = "at rest: every point slower than " +
+                              std::to_string(scene_.time.stop_speed) + " m/s since t = " +
+                              std::to_string(o.rest_start) + " s";
+                    std::cout << "geompm: " << message << std::endl;
+                    break;
+                  }
+              }
           }
         if (snapshots && time_ >= o.next_snapshot * (1 - 1e-12))
           {
@@ -1263,7 +1385,8 @@ namespace geompm
         if (scene_.output.write_final_points)
           {
             const auto su = point_strengths();
-            write_points_csv(o.dir + "/points_final.csv", points_, su.empty() ? nullptr : &su);
+            const auto vg = point_grid_velocities();
+            write_points_csv(o.dir + "/points_final.csv", points_, su.empty() ? nullptr : &su, &vg);
           }
       }
     const double wall = std::chrono::duration<double>(clock::now() - t0).count();

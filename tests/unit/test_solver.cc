@@ -3,6 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
+#include <string>
 
 using namespace geompm;
 
@@ -189,4 +194,92 @@ TEST(Solver, ModulusFollowingStrengthSetsTheTimeStep)
   uniform.initialise();
   EXPECT_NEAR(uniform.stable_time_step(), 0.4 * 0.1 / std::sqrt(m.p_wave_modulus() / m.density),
               1e-15);
+}
+
+// Geostatic stress below an inclined surface (a soil layer on a physical
+// slope): sigma_n = -gamma' d with d the depth normal to the surface,
+// sigma_t = sigma_zz = K0 sigma_n, no shear in the surface's frame.
+TEST(Solver, GeostaticStressBelowAnInclinedSurface)
+{
+  Scene s                    = block_scene();
+  s.geostatic.enabled        = true;
+  s.geostatic.unit_weight    = 6000;
+  s.geostatic.k0             = 0.5;
+  s.geostatic.surface_level  = 0.6;
+  s.geostatic.surface_angle  = 30;
+  MpmSolver solver(s);
+  solver.initialise();
+  const auto & P  = solver.points();
+  const double a  = 30 * M_PI / 180, ca = std::cos(a), sa = std::sin(a);
+  const double nx = -sa, ny = ca, tx = ca, ty = sa;
+  ASSERT_GT(P.size(), 0u);
+  for (std::size_t i = 0; i < P.size(); ++i)
+    {
+      const double d   = (0.6 + P.x[i] * std::tan(a) - P.y[i]) * ca; // > 0 in the block
+      const double snn = nx * nx * P.sxx[i] + 2 * nx * ny * P.sxy[i] + ny * ny * P.syy[i];
+      const double stt = tx * tx * P.sxx[i] + 2 * tx * ty * P.sxy[i] + ty * ty * P.syy[i];
+      const double snt = nx * tx * P.sxx[i] + (nx * ty + ny * tx) * P.sxy[i] + ny * ty * P.syy[i];
+      EXPECT_NEAR(snn, -6000 * d, 1e-9);
+      EXPECT_NEAR(stt, -0.5 * 6000 * d, 1e-9);
+      EXPECT_NEAR(snt, 0., 1e-9);
+      EXPECT_NEAR(P.szz[i], -0.5 * 6000 * d, 1e-9);
+    }
+}
+
+namespace
+{
+  /// The last row of a series.csv as {column: value}.
+  std::map<std::string, double> last_series_row(const std::string &path)
+  {
+    std::ifstream f(path);
+    std::string   header, line, last;
+    std::getline(f, header);
+    while (std::getline(f, line))
+      if (!line.empty())
+        last = line;
+    std::map<std::string, double> row;
+    std::stringstream             h(header), v(last);
+    std::string                   name, value;
+    while (std::getline(h, name, ',') && std::getline(v, value, ','))
+      row[name] = std::stod(value);
+    return row;
+  }
+} // namespace
+
+// The front-toe probe of a block in free flight at 2 m/s: its foremost
+// point moves by 2 t, and its velocity (the change between rows) is 2.
+TEST(Solver, FrontProbeFollowsTheForemostPoint)
+{
+  Scene s                        = block_scene(1e6, 1000, 2.0);
+  s.bodies[0].front_direction    = {{1, 0}};
+  s.time.end_time                = 0.1;
+  s.output.series_interval       = 0.01;
+  s.output.directory             = "unit_front_probe";
+  MpmSolver solver(s);
+  ASSERT_EQ(solver.run(), 0);
+  const auto row = last_series_row("unit_front_probe/series.csv");
+  ASSERT_TRUE(row.count("block_front") && row.count("block_front_vel") && row.count("max_speed"));
+  EXPECT_NEAR(row.at("block_front"), 2.0 * row.at("time"), 1e-9);
+  EXPECT_NEAR(row.at("block_front_vel"), 2.0, 1e-6);
+  EXPECT_NEAR(row.at("max_speed"), 2.0, 1e-9);
+}
+
+// Stop detection: a block at rest ends the run once it has stayed below
+// the stop speed for the stop duration, long before the end time, and
+// summary.json names the start of the rest.
+TEST(Solver, StopDetectionEndsARunAtRest)
+{
+  Scene s                  = block_scene(1e6, 1000, 0.0);
+  s.time.end_time          = 100;
+  s.time.stop_speed        = 0.01;
+  s.time.stop_duration     = 0.05;
+  s.output.series_interval = 0.01;
+  s.output.directory       = "unit_stop_detection";
+  MpmSolver solver(s);
+  ASSERT_EQ(solver.run(), 0);
+  EXPECT_LT(solver.time(), 0.1);
+  EXPECT_GE(solver.time(), 0.05);
+  std::ifstream f("unit_stop_detection/summary.json");
+  std::string   json((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"stop_time\": 0.01"), std::string::npos) << json;
 }

@@ -105,6 +105,8 @@ namespace geompm
     std::array<double, 2> contact_normal = {{0, 0}};
     /// Reaction normalisation N = F / (s_u L) * factor (s_u = 0: none).
     double normalising_strength = 0, normalising_length = 1, symmetry_factor = 1;
+    /// Deformable bodies: unit direction of the front-toe probe (zero: none)
+    std::array<double, 2> front_direction = {{0, 0}};
     unsigned                           points_per_cell = 2;
     /// Two deal.II FunctionParser expressions in x, y.
     std::array<std::string, 2> initial_velocity = {{"0", "0"}};
@@ -135,6 +137,10 @@ namespace geompm
     double   cfl             = 0.5;
     unsigned max_steps       = 0;
     double   fixed_time_step = 0;
+    /// Stop detection: the run ends once every deformable point has moved
+    /// slower than stop_speed for stop_duration (0: off)
+    double   stop_speed      = 0;
+    double   stop_duration   = 1;
   };
 
   struct MpmSpec
@@ -156,6 +162,9 @@ namespace geompm
     double                   unit_weight   = 0;
     double                   k0            = 1;
     double                   surface_level = 0;
+    /// inclination of the surface [degrees], rising to the right when
+    /// positive; the surface passes through (0, surface_level)
+    double                   surface_angle = 0;
   };
 
   struct SurchargeSpec
@@ -187,6 +196,9 @@ namespace geompm
     /// maximum shear: interface area of a node from the soil's nodal mass
     /// (h * min(1, m_s / (rho_s h^2 / 2))) instead of h
     bool          shear_area_from_soil = false;
+    /// maximum shear: interface area of a node |grad m_r| / rho_r (the
+    /// surface length its shape function covers), at every contact node
+    bool          shear_area_from_gradient = false;
     double        boundary_threshold   = 0.51;
     bool          no_separation        = false;
   };
@@ -208,6 +220,7 @@ namespace geompm
     double      snapshot_interval = 0;
     bool        write_grid        = false;
     bool        write_final_points = false;
+    bool        snapshot_csv       = false; ///< points_NNNNN.csv with each snapshot
     double      progress_interval = 2;
   };
 

@@ -6,6 +6,7 @@
 
 #include <fstream>
 #include <string>
+#include <array>
 #include <utility>
 #include <vector>
 
@@ -74,7 +75,9 @@ namespace geompm
                         const std::vector<double> *strength = nullptr);
 
   /// The points as CSV (id, body, x0, y0, x, y, vx, vy, mass, volume,
-  /// sxx, syy, sxy, szz, xi), with @p strength a last column su.
+  /// sxx, syy, sxy, szz, xi), with @p strength a column su and
+  /// @p grid_velocity columns vgx, vgy (the grid velocity at the point).
   void write_points_csv(const std::string &filename, const PointStore &points,
-                        const std::vector<double> *strength = nullptr);
+                        const std::vector<double> *strength = nullptr,
+                        const std::array<std::vector<double>, 2> *grid_velocity = nullptr);
 } // namespace geompm

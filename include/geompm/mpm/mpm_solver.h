@@ -60,6 +60,10 @@ namespace geompm
     /// state after the last step (0 for points of other than von Mises
     /// materials); empty when every von Mises material has a constant s_u.
     std::vector<double> point_strengths() const;
+    /// The grid velocity of the last step at every point's position (what
+    /// moved it, free of a FLIP point velocity's grid-invisible modes), as
+    /// {vx of all points, vy of all points}.
+    std::array<std::vector<double>, 2> point_grid_velocities() const;
     /// The moving-average clock of material m (meaningful with a rate law).
     const RateClock &rate_clock(unsigned m) const { return rate_clock_[m]; }
 
@@ -87,6 +91,8 @@ namespace geompm
       g2p_velocity,
       g2p_kinematics
     };
+    template <class Shape>
+    std::array<std::vector<double>, 2> interpolate_grid_velocity() const;
     template <class Shape, int pass>
     void grid_to_points(double dt);
     template <class Shape>
@@ -166,6 +172,7 @@ namespace geompm
     double        plastic_work_ = 0, gravity_work_ = 0, external_work_ = 0;
     double        initial_energy_ = 0;
     double        max_signal_speed_ = 0;
+    double        max_motion_speed_ = 0; ///< largest grid velocity at a point, last step
     bool          non_finite_ = false, points_lost_ = false;
     bool          left_through_wall_ = false;
     unsigned      n_threads_ = 1;
