@@ -4,11 +4,14 @@ interface and no separation. Full variants at h = 0.1 m; quick (CI)
 variants at h = 0.2 m, where the run-out is within a few per cent."""
 
 import json
+import math
 import os
+
+import numpy as np
 
 from cases import case, g
 from cases_penetration import result
-from vlib import REPORT, RESULTS_DIR, between
+from vlib import REPORT, RESULTS_DIR, between, ge
 
 RUNOUT_FE = 22.53        # m (FE, VERIFICATION.md C)
 FRONT_V_FE = 4.2         # m/s, at ~3.2 s
@@ -128,3 +131,149 @@ def runout_physical(ctx):
     ctx.measure("runout_rotated", rot, REPORT)
     ctx.measure("difference_to_rotated", abs(runout - rot) / rot, between(0, 0.02))
     pictures(ctx, r, "runout_physical", (0.996195, -0.087156), h, {"runout": RUNOUT_FE})
+
+
+# --------------------------------------------------------------------------
+# runout_softening
+
+
+def softening_grid(h):
+    return {"Grid/Cell size": g(h),
+            "Grid/Origin": "-2, %s" % g(-h),
+            "Grid/Number of cells": "%d, %d" % (round(100 / h), round(5.6 / h) + 1),
+            "Bodies/seabed/Rectangle": "-2, %s, 98, 0" % g(-h)}
+
+
+@case("runout_softening", "run-out of a strain-softening slide on a 2 degree slope "
+      "(ref MPM 32.7 m, stops at ~16 s)")
+def runout_softening(ctx):
+    h = 0.2 if ctx.quick else 0.1
+    ctx.resolution = "h = %g m" % h
+    o = softening_grid(h)
+    o.update(snapshots(2.0))
+    r = ctx.run("runout_softening.prm", "h%g" % h, o, primary=True)
+    ctx.measure("runout", result(r, "runout"),
+                REPORT if ctx.quick else
+                between(RUNOUT_SOFTENING * 0.9, RUNOUT_SOFTENING * 1.1), RUNOUT_SOFTENING)
+    ctx.measure("stop_time", result(r, "stop_time"), REPORT, 16.0)
+    ctx.measure("front_velocity_peak", result(r, "front_velocity_peak"), REPORT)
+    pictures(ctx, r, "runout_softening", (1, 0), h, {"runout": RUNOUT_SOFTENING},
+             field=("s_u/s_u0", lambda p: p["su"] / 5000.0))
+
+
+# --------------------------------------------------------------------------
+# runout_centrifuge
+
+CENTRIFUGE_MID = (-11.0 * math.cos(math.radians(10)), 11.0 * math.sin(math.radians(10)))
+
+
+def centrifuge_overrides(h, H, A, su_ref):
+    """The three entries of a test, and the grid for cell size h (the
+    slope band and the base three cells thick)."""
+    y0 = -4 * h
+    return {"Bodies/slide/Trapezoid": "-22, 0, 22, %s, 90, 90" % g(H),
+            "Bodies/slide/Trapezoid area": g(A),
+            "Materials/clay/Reference strength": g(su_ref),
+            "Grid/Cell size": g(h),
+            "Grid/Origin": "-25, %s" % g(y0),
+            "Grid/Number of cells": "%d, %d" % (round(146 / h), round((8.0 - y0) / h)),
+            "Bodies/slope/Band": "-23.6354, 4.1676, 0, 0, %s" % g(3 * h),
+            "Bodies/base/Rectangle": "0, %s, 120, 0" % g(-3 * h),
+            "Output/Write final points": "true"}
+
+
+def centrifuge_tests(quick):
+    """(H [m], A [m^2], s_u,ref [Pa]): the corners of the range and its
+    middle; A in the middle of 11 H ... 22 H."""
+    if quick:
+        return [(3.5, 57.75, 600.0)]
+    return [(2.5, 41.25, 200.0), (3.0, 49.5, 400.0), (3.5, 57.75, 600.0)]
+
+
+@case("runout_centrifuge", "slide on a 10 degree slope of rigid points onto a flat base, "
+      "Herschel-Bulkley and softening, any H, A, s_u,ref (reported)")
+def runout_centrifuge(ctx):
+    h = 0.2 if ctx.quick else 0.05
+    ctx.resolution = "h = %g m" % h
+    from vlib import read_csv_columns
+    for H, A, su in centrifuge_tests(ctx.quick):
+        tag = "H%g_A%g_su%g" % (H, A, su)
+        with ctx.section(tag):
+            r = ctx.run("runout_centrifuge.prm", tag + "_h%g" % h,
+                        centrifuge_overrides(h, H, A, su), primary=(H == 3.5))
+            p = read_csv_columns(os.path.join(r.outdir, "points_final.csv"))
+            k = int(np.argmax(p["x"]))
+            toe = (float(p["x"][k]), float(p["y"][k]))
+            key = "runout_H%g_A%g_su%g" % (H, A, su)
+            ctx.measure(key, toe[0] - CENTRIFUGE_MID[0], ge(0))
+            ctx.measure(key + "_along_path",
+                        11.0 + max(0.0, toe[0]) if toe[0] >= 0 else
+                        11.0 + toe[0] / math.cos(math.radians(10)), REPORT)
+            ctx.measure("stop_time_" + tag, result(r, "stop_time"), ge(0))
+            ctx.measure("wall_seconds_" + tag, r.wall_seconds, REPORT)
+
+
+# --------------------------------------------------------------------------
+# stress_cfl (VERIFICATION.md E): the run-out (and, full, the T-bar) over
+# CFL numbers; the largest one that runs cleanly, and a clean stop beyond.
+
+
+def cfl_sweep(ctx, name, prm, overrides, cfls, compare_key, reference_cfl):
+    """Run prm at each CFL; returns {cfl: (completed, value of compare_key,
+    energy balance error)} and checks that every failure is a clean stop
+    (status unstable, a message naming the step and the point)."""
+    out, clean = {}, True
+    for c in cfls:
+        o = dict(overrides)
+        o["Time/CFL number"] = g(c)
+        r = ctx.run(prm, "%s_cfl%g" % (name, c), o, require=False, may_fail=True)
+        status = r.summary.get("status")
+        if status == "completed":
+            e = abs(float(r.summary["results"]["final_energy_balance_error"]))
+            out[c] = (True, result(r, compare_key), e)
+        else:
+            msg = str(r.summary.get("message", ""))
+            clean = clean and status == "unstable" and "step" in msg and "point" in msg
+            out[c] = (False, float("nan"), float("nan"))
+            ctx.detail("%s_cfl%g_stop" % (name, c), msg)
+    ref = out.get(reference_cfl, (False, float("nan"), 0))[1]
+    limit = 0.0
+    for c in sorted(cfls):
+        ok, v, e = out[c]
+        if not (ok and e < 0.02 and abs(v - ref) <= 0.02 * abs(ref)):
+            break
+        limit = c
+    for c in sorted(cfls):
+        ctx.detail("%s_cfl%g" % (name, c), {"completed": out[c][0], compare_key: out[c][1],
+                                             "energy_balance_error": out[c][2]})
+    # the runs past the limit must have stopped cleanly (not hung or crashed)
+    return limit, clean
+
+
+@case("stress_cfl", "CFL 0.1 ... 1.0 on the run-out (and the T-bar): the largest that runs "
+      "cleanly, and a clean stop beyond it")
+def stress_cfl(ctx):
+    from cases_penetration import tbar_overrides
+    h = 0.2 if ctx.quick else 0.1
+    ctx.resolution = "run-out h = %g m to t = 3 s" % h + ("" if ctx.quick else
+                                                        "; T-bar D/10 to w/D = 0.5")
+    o = rotated_grid(h)
+    o["Time/End time"] = "3"
+    o["Time/Stop speed"] = "0"
+    cfls = (0.25, 0.5, 0.8, 1.0) if ctx.quick else (0.1, 0.25, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+    ref_cfl = 0.25 if ctx.quick else 0.1
+    limit, clean = cfl_sweep(ctx, "runout", "runout_rotated.prm", o, cfls, "runout", ref_cfl)
+    # the front travel at 3 s of each stable CFL within 2 % of the smallest
+    ctx.measure("cfl_limit_runout", limit, ge(0.5))
+    ok = clean
+    if not ctx.quick:
+        t = tbar_overrides(10)
+        t["Time/End time"] = "4"  # w/D = 0.5 at 0.125 D/s
+        t["Results/N_steady/Window"] = "-0.02, -0.012"
+        limit_t, clean_t = cfl_sweep(ctx, "tbar", "tbar_smooth.prm", t,
+                                     (0.1, 0.25, 0.5, 0.8, 0.9, 1.0), "N_steady", 0.1)
+        ctx.measure("cfl_limit_tbar", limit_t, ge(0.5))
+        ok = ok and clean_t
+        limit = min(limit, limit_t)
+    ctx.measure("cfl_limit", limit, ge(0.5))
+    ctx.measure("clean_stops", 1.0 if ok else 0.0, ge(1))

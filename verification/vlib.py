@@ -332,10 +332,12 @@ class CaseContext:
 
     # -- running
     def run(self, prm, variant=None, overrides=None, primary=False,
-            require=True):
+            require=True, may_fail=False):
         """Run one scene into output/<case>[/<variant>]. With require=True
         a failed run raises SolverFailure (the case function may catch it,
-        otherwise run_case records it); returns the RunResult."""
+        otherwise run_case records it); with may_fail=True (a stability
+        test that expects some runs to stop) a failed run is neither raised
+        nor counted as an error of the case; returns the RunResult."""
         outdir = self.outroot if not variant else \
             os.path.join(self.outroot, variant)
         label = variant or self.case
@@ -346,7 +348,7 @@ class CaseContext:
         if primary or self.primary is None:
             if primary or r.ok:
                 self.primary = r
-        if not r.ok:
+        if not r.ok and not may_fail:
             self.errors.append("%s: %s" % (label, r.message))
             if require:
                 raise SolverFailure(r)

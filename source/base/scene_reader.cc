@@ -81,6 +81,10 @@ namespace geompm
       prm.declare_entry("Fixed time step", "0", Patterns::Double(0),
                         "Use this dt instead of the CFL step (0 = CFL step). "
                         "The run stops if it exceeds the CFL limit.");
+      prm.declare_entry("Enforce CFL limit", "true", Patterns::Bool(),
+                        "With a Fixed time step: stop before a step that exceeds the CFL "
+                        "limit (false: take it anyway, for stability stress tests; the run "
+                        "then stops when its state blows up, naming the step and point).");
       prm.declare_entry("Stop speed", "0", Patterns::Double(0),
                         "Stop detection [m/s]: the run ends once every deformable point "
                         "has moved slower than this (series.csv max_speed: the grid "
@@ -136,6 +140,10 @@ namespace geompm
       prm.declare_entry("K0", "1", Patterns::Double(0), "Earth pressure coefficient.");
       prm.declare_entry("Surface level", "0", Patterns::Double(),
                         "y of the soil surface at x = 0 [m].");
+      prm.declare_entry("Surface from bodies", "false", Patterns::Bool(),
+                        "Each body's surface is the line at Surface angle through its "
+                        "highest outline vertex, instead of Surface level (a block whose "
+                        "size comes from other entries).");
       prm.declare_entry("Surface angle", "0", Patterns::Double(-89, 89),
                         "Inclination of the surface [degrees], rising to the right when "
                         "positive: sigma_n = gamma' d with d the depth normal to it, "
@@ -166,6 +174,14 @@ namespace geompm
                         "E [Pa]; give exactly one of E, G.");
       prm.declare_entry("Shear modulus", "0", Patterns::Double(0),
                         "G [Pa]; give exactly one of E, G.");
+      prm.declare_entry("Shear modulus ratio", "0", Patterns::Double(0),
+                        "G / s_u,ref instead of an absolute G or E (von Mises; s_u,ref = "
+                        "Reference strength when given, else the Undrained shear strength).");
+      prm.declare_entry("Reference strength", "0", Patterns::Double(0),
+                        "s_u,ref [Pa]: the strength at the reference strain rate, instead of "
+                        "the Undrained shear strength; with the Herschel-Bulkley law "
+                        "s_um = s_u,ref / (1 + eta) (the strength at zero rate), otherwise "
+                        "s_um = s_u,ref.");
       prm.declare_entry("Poisson's ratio", "0.3", Patterns::Double(0, 0.5),
                         "nu (below 0.5).");
       prm.declare_entry("Undrained shear strength", "0", Patterns::Double(0),
@@ -235,6 +251,14 @@ namespace geompm
                         "(x0, y0) to (x1, y1) (to the right of the direction) (band).");
       prm.declare_entry("Vertices", "", Patterns::Anything(),
                         "Polygon vertices 'x0,y0; x1,y1; ...' (counter-clockwise or clockwise).");
+      prm.declare_entry("Trapezoid area", "0", Patterns::Double(0),
+                        "Cross-section area [m^2] of a symmetric trapezoid (both end faces "
+                        "at the angle that gives it from the base and thickness; the angles "
+                        "of Trapezoid are then ignored; 0 = use them).");
+      prm.declare_entry("Rotation", "0, 0, 0", Patterns::List(Patterns::Double(), 3, 3),
+                        "angle [degrees, counter-clockwise], x, y of the pivot: rotate the "
+                        "outline (rectangle, polygon, trapezoid, wedge, band), e.g. a block "
+                        "placed on a physical slope.");
       prm.declare_entry("Trapezoid", "0, 0, 1, 1, 90, 90",
                         Patterns::List(Patterns::Double(), 6, 6),
                         "x_left, y_base, base length, thickness, left and right "
@@ -282,11 +306,14 @@ namespace geompm
                         "alpha: tau_max = alpha s_u (maximum shear).");
       prm.declare_entry("Maximum shear stress", "0", Patterns::Double(0),
                         "A given tau_max [Pa] instead of alpha s_u (0 = use alpha s_u).");
-      prm.declare_entry("Interface strength", "current", Patterns::Selection("current|initial"),
+      prm.declare_entry("Interface strength", "current",
+                        Patterns::Selection("current|initial|reference"),
                         "The s_u of tau_max = alpha s_u when the soil's strength varies: "
                         "current: the soil's operative strength at the node (depth, rate "
                         "and softening); initial: its initial strength s_u0(z) at the node "
-                        "(depth only, as a fixed limiting shear stress of an FE contact).");
+                        "(depth only, as a fixed limiting shear stress of an FE contact); "
+                        "reference: s_u0(z) R(g_ref), its strength at the reference rate "
+                        "(s_u,ref with the Herschel-Bulkley law), fixed.");
       prm.declare_entry("Penalty", "true", Patterns::Bool(),
                         "Penalty factor f_p = (1 - min(s', h)/h)^K on the normal "
                         "correction (false: plain Bardenhagen contact).");
@@ -536,6 +563,7 @@ namespace geompm
       scene.time.max_steps       = prm.get_integer("Maximum steps");
       scene.time.fixed_time_step = prm.get_double("Fixed time step");
       scene.time.stop_speed      = prm.get_double("Stop speed");
+      scene.time.enforce_cfl     = prm.get_bool("Enforce CFL limit");
       scene.time.stop_duration   = prm.get_double("Stop duration");
       if (!(scene.time.end_time > 0))
         ctx.fail("Time/End time", "expected a positive time");
@@ -578,18 +606,31 @@ namespace geompm
           m.poisson_ratio = prm.get_double("Poisson's ratio");
           const double E  = prm.get_double("Young's modulus");
           const double G  = prm.get_double("Shear modulus");
+          const double G_ratio = prm.get_double("Shear modulus ratio");
+          const double s_ref   = prm.get_double("Reference strength");
           if (!(m.density > 0))
             ctx.fail(where + "Density", "expected a positive density");
-          if (m.type != MaterialType::rigid && (E > 0) == (G > 0))
+          if (m.type != MaterialType::rigid && int(E > 0) + int(G > 0) + int(G_ratio > 0) != 1)
             ctx.fail(where + "Young's modulus",
-                     "give exactly one of 'Young's modulus' and 'Shear modulus' (> 0)");
+                     "give exactly one of 'Young's modulus', 'Shear modulus' and 'Shear "
+                     "modulus ratio' (> 0)");
           if (m.poisson_ratio >= 0.5)
             ctx.fail(where + "Poisson's ratio", "expected a value below 0.5");
-          m.shear_modulus  = G > 0 ? G : E / (2. * (1. + m.poisson_ratio));
           m.shear_strength = prm.get_double("Undrained shear strength");
+          if (s_ref > 0 && m.shear_strength > 0)
+            ctx.fail(where + "Reference strength",
+                     "give one of 'Undrained shear strength' and 'Reference strength'");
+          if ((s_ref > 0 || G_ratio > 0) && m.type != MaterialType::von_mises)
+            ctx.fail(where + (s_ref > 0 ? "Reference strength" : "Shear modulus ratio"),
+                     "only a von Mises material has a strength");
+          if (s_ref > 0) // s_um follows once the rate law is known (below)
+            m.shear_strength = s_ref;
+          m.shear_modulus = G > 0       ? G :
+                            G_ratio > 0 ? G_ratio * m.shear_strength :
+                                          E / (2. * (1. + m.poisson_ratio));
           if (m.type == MaterialType::von_mises && !(m.shear_strength > 0))
             ctx.fail(where + "Undrained shear strength",
-                     "a von Mises material needs a positive s_u");
+                     "a von Mises material needs a positive s_u (or a Reference strength)");
           {
             StrengthLaw &l  = m.strength;
             l.s_um          = m.shear_strength;
@@ -603,6 +644,12 @@ namespace geompm
             l.mu              = prm.get_double("Rate parameter mu");
             l.beta            = prm.get_double("Rate exponent beta");
             l.eta             = prm.get_double("Rate coefficient eta");
+            if (s_ref > 0 && l.rate_law == RateLaw::herschel_bulkley)
+              {
+                // s_u,ref = (1 + eta) s_um: the strength at the reference rate
+                m.shear_strength = s_ref / (1. + l.eta);
+                l.s_um           = m.shear_strength;
+              }
             l.reference_rate  = prm.get_double("Reference strain rate");
             l.remoulded_ratio = prm.get_double("Remoulded strength ratio");
             l.window_steps    = prm.get_integer("Rate window steps");
@@ -696,12 +743,25 @@ namespace geompm
             }
           else if (b.shape == "trapezoid")
             {
-              const auto t = doubles(prm.get("Trapezoid"));
+              auto         t  = doubles(prm.get("Trapezoid"));
               const double pi = 3.14159265358979323846;
               const double xl = t[0], yb = t[1], L = t[2], H = t[3];
               if (!(L > 0 && H > 0))
                 ctx.fail(where + "Trapezoid",
                          "zero size; expected a positive base length and thickness");
+              const double area = prm.get_double("Trapezoid area");
+              if (area > 0)
+                {
+                  // symmetric: top = 2A/H - L, each end face runs (L - top)/2
+                  const double top = 2. * area / H - L;
+                  if (!(top > 0 && top <= L))
+                    ctx.fail(where + "Trapezoid area",
+                             "no symmetric trapezoid of base " + std::to_string(L) +
+                               " and thickness " + std::to_string(H) + " has this area; "
+                               "expected L H / 2 < A <= L H");
+                  const double run = 0.5 * (L - top);
+                  t[4] = t[5] = run > 0 ? std::atan(H / run) * 180. / pi : 90.;
+                }
               if (!(t[4] > 0 && t[4] <= 90 && t[5] > 0 && t[5] <= 90))
                 ctx.fail(where + "Trapezoid", "end-face angles must be in (0, 90] degrees");
               const double dl = H / std::tan(t[4] * pi / 180.);
@@ -766,6 +826,21 @@ namespace geompm
               if (std::abs(polygon_area(b.outline)) <= 0)
                 ctx.fail(where + "Vertices", "the polygon has zero area");
             }
+          {
+            const auto rot = doubles(prm.get("Rotation"));
+            if (rot[0] != 0)
+              {
+                if (b.outline.empty())
+                  ctx.fail(where + "Rotation", "only an outline (not a circle) can be rotated");
+                const double a = rot[0] * 3.14159265358979323846 / 180.;
+                const double c = std::cos(a), s = std::sin(a);
+                for (auto &v : b.outline)
+                  {
+                    const double dx = v[0] - rot[1], dy = v[1] - rot[2];
+                    v = {{rot[1] + c * dx - s * dy, rot[2] + s * dx + c * dy}};
+                  }
+              }
+          }
           const auto bb  = b.bounding_box();
           const double eps = 1e-9 * scene.grid.cell_size;
           if (bb[0] < gx0 - eps || bb[1] < gy0 - eps || bb[2] > gx1 + eps || bb[3] > gy1 + eps)
@@ -857,6 +932,21 @@ namespace geompm
         scene.geostatic.k0            = prm.get_double("K0");
         scene.geostatic.surface_level = prm.get_double("Surface level");
         scene.geostatic.surface_angle = prm.get_double("Surface angle");
+        if (prm.get_bool("Surface from bodies"))
+          {
+            // each body's surface: the line at Surface angle through its
+            // highest outline vertex (level at x = 0 of y - x tan a)
+            const double ta = std::tan(scene.geostatic.surface_angle * 3.14159265358979323846 / 180.);
+            for (auto &b : scene.bodies)
+              {
+                if (b.outline.empty())
+                  continue;
+                double level = -std::numeric_limits<double>::infinity();
+                for (const auto &v : b.outline)
+                  level = std::max(level, v[1] - v[0] * ta);
+                b.geostatic_surface_level = level;
+              }
+          }
         for (const auto &b : scene.geostatic.bodies)
           if (!body_index.count(b))
             ctx.fail("Loads/Geostatic/Bodies", "unknown body '" + b + "'");
@@ -900,7 +990,8 @@ namespace geompm
           c.friction_coefficient = prm.get_double("Friction coefficient");
           c.adhesion_factor      = prm.get_double("Adhesion factor");
           c.maximum_shear_stress = prm.get_double("Maximum shear stress");
-          c.interface_initial_strength = prm.get("Interface strength") == "initial";
+          c.interface_initial_strength = prm.get("Interface strength") != "current";
+          c.interface_reference_rate   = prm.get("Interface strength") == "reference";
           c.penalty              = prm.get_bool("Penalty");
           c.penalty_power        = prm.get_double("Penalty power");
           c.penalty_complement   = prm.get("Penalty form") == "complement";

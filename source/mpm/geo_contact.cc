@@ -126,9 +126,15 @@ namespace geompm
           {
             if (c.rigid_body != R.body)
               continue;
+            // Interface strength = reference: s_u0 R(gamma_dot_ref), fixed
+            const auto & law        = materials_.strength(c.material);
+            const double ref_factor =
+              c.interface_reference_rate && law.needs_rate_history() ?
+                law.rate_factor(law.reference_rate) : 1.;
             const double tau_uniform = c.maximum_shear_stress > 0 ?
                                          c.maximum_shear_stress :
-                                         c.adhesion_factor * materials_.spec(c.material).shear_strength;
+                                         c.adhesion_factor * ref_factor *
+                                           materials_.spec(c.material).shear_strength;
             // tau_max = alpha s_u with the soil's operative strength at the
             // node when it varies (depth, rate, softening; SPEC 3, 4)
             const bool local_strength = c.law == TangentialLaw::maximum_shear &&
@@ -214,7 +220,8 @@ namespace geompm
                                                    h;
                         const double tau_max =
                           local_strength && interface_weight_[node] > 0 ?
-                            c.adhesion_factor * interface_su_[node] / interface_weight_[node] :
+                            c.adhesion_factor * ref_factor * interface_su_[node] /
+                              interface_weight_[node] :
                             tau_uniform;
                         reduce = std::min(ms * st / dt, tau_max * area) * dt / ms;
                       }

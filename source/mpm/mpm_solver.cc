@@ -199,8 +199,10 @@ namespace geompm
                 // along t = (cos a, sin a) and out of plane
                 const double a  = scene_.geostatic.surface_angle * M_PI / 180.;
                 const double ca = std::cos(a), sa = std::sin(a);
-                const double depth =
-                  std::max(0., (scene_.geostatic.surface_level + sp.x * std::tan(a) - sp.y) * ca);
+                const double level = std::isnan(body.geostatic_surface_level) ?
+                                       scene_.geostatic.surface_level :
+                                       body.geostatic_surface_level;
+                const double depth = std::max(0., (level + sp.x * std::tan(a) - sp.y) * ca);
                 const double sn = -scene_.geostatic.unit_weight * depth;
                 const double st = scene_.geostatic.k0 * sn;
                 points_.sxx[i]  = st * ca * ca + sn * sa * sa;
@@ -847,7 +849,7 @@ namespace geompm
   double MpmSolver::advance()
   {
     double dt = scene_.time.fixed_time_step > 0 ? scene_.time.fixed_time_step : stable_time_step();
-    if (scene_.time.fixed_time_step > 0 &&
+    if (scene_.time.fixed_time_step > 0 && scene_.time.enforce_cfl &&
         dt > scene_.grid.cell_size / max_signal_speed_)
       {
         std::ostringstream s;

@@ -6,6 +6,7 @@
 #include <geompm/material/strength.h>
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -105,6 +106,8 @@ namespace geompm
     std::array<double, 2> contact_normal = {{0, 0}};
     /// Reaction normalisation N = F / (s_u L) * factor (s_u = 0: none).
     double normalising_strength = 0, normalising_length = 1, symmetry_factor = 1;
+    /// Geostatic surface level of this body at x = 0 (NaN: Surface level)
+    double geostatic_surface_level = std::numeric_limits<double>::quiet_NaN();
     /// Deformable bodies: unit direction of the front-toe probe (zero: none)
     std::array<double, 2> front_direction = {{0, 0}};
     unsigned                           points_per_cell = 2;
@@ -139,6 +142,7 @@ namespace geompm
     double   fixed_time_step = 0;
     /// Stop detection: the run ends once every deformable point has moved
     /// slower than stop_speed for stop_duration (0: off)
+    bool     enforce_cfl     = true; ///< refuse a fixed dt above the CFL limit
     double   stop_speed      = 0;
     double   stop_duration   = 1;
   };
@@ -188,6 +192,8 @@ namespace geompm
     /// s_u0(z) at the node (no rate factor, no softening) instead of its
     /// current operative strength
     bool          interface_initial_strength = false;
+    /// ... times R(gamma_dot_ref) (s_u,ref with Herschel-Bulkley)
+    bool          interface_reference_rate = false;
     bool          penalty              = true;
     double        penalty_power        = 6;  ///< K
     /// f_p = 1 - (s'/h)^K (-> Bardenhagen as K -> infinity) instead of
