@@ -25,6 +25,8 @@ namespace geompm
   {
     for (auto &r : rigid_)
       {
+        if (r.fixed && r.mapped)
+          continue; // a body at rest keeps its mapping
         for (std::size_t i = r.lo; i <= r.hi && r.lo <= r.hi; ++i)
           {
             r.mass[i] = r.grad_x[i] = r.grad_y[i] = 0.;
@@ -77,7 +79,9 @@ namespace geompm
     const auto &P = rigid_points_;
     for (std::size_t p = 0; p < P.x.size(); ++p)
       {
-        auto &       r     = rigid_[P.body[p]];
+        auto &r = rigid_[P.body[p]];
+        if (r.fixed && r.mapped)
+          continue;
         const double reach = (1. + r.lp) * h; // support of a point's weights
         const double x = P.x[p], y = P.y[p], m = P.mass[p];
         deposit(r, x, y, m);
@@ -93,8 +97,11 @@ namespace geompm
           deposit(r, xm, ym, m);
       }
     for (auto &r : rigid_)
-      if (r.lo > r.hi)
-        r.lo = 1, r.hi = 0;
+      {
+        if (r.lo > r.hi)
+          r.lo = 1, r.hi = 0;
+        r.mapped = true;
+      }
   }
 
   template void MpmSolver::rigid_points_to_grid<GimpShape>();

@@ -10,6 +10,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -172,6 +173,13 @@ namespace geompm
             r.grad_y.assign(nodes_per_field_, 0.);
             r.dist.assign(nodes_per_field_, std::numeric_limits<double>::max());
             r.v = r.velocity(0.);
+            const auto is_zero = [](std::string e) {
+              e.erase(std::remove_if(e.begin(), e.end(),
+                                     [](unsigned char c) { return std::isspace(c); }),
+                      e.end());
+              return e == "0" || e == "0.0";
+            };
+            r.fixed = is_zero(body.velocity_function[0]) && is_zero(body.velocity_function[1]);
             for (const auto &sp : seed_body(body, g, scene_.parameter_file))
               {
                 rigid_points_.x.push_back(sp.x);

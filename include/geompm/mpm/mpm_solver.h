@@ -144,6 +144,9 @@ namespace geompm
       std::size_t           lo = 1, hi = 0;             // touched node range
       std::array<double, 2> impulse = {{0, 0}};         // reaction since last row
       double                impulse_time = 0;
+      /// a body that never moves (velocity function 0; 0): its nodal
+      /// arrays are mapped once and kept
+      bool                  fixed = false, mapped = false;
     };
     std::vector<RigidBody> rigid_;
     struct RigidPoints
