@@ -39,9 +39,15 @@ def pictures(ctx, run, name, direction, h, reference, field=None):
     import plot_runout
     tag = name + ("_quick" if ctx.quick else "")
     try:
+        final = os.path.join(run.outdir, "points_final.csv")
+        profile = None
+        if os.path.isfile(final):
+            profile = plot_runout.thickness_profile(final, direction, h)
+            ctx.detail("final_thickness_max", float(profile[1].max()))
+            ctx.detail("final_length", float(profile[0].max() - profile[0].min()))
         png = os.path.join(RESULTS_DIR, tag + "_front.png")
         plot_runout.plot_front(os.path.join(run.outdir, "series.csv"), "slide", png,
-                               "%s: front toe (h = %g m)" % (name, h), reference)
+                               "%s: front toe (h = %g m)" % (name, h), reference, profile)
         ctx.detail("front_plot", os.path.relpath(png, RESULTS_DIR))
         png = os.path.join(RESULTS_DIR, tag + "_velocity.png")
         times = plot_runout.plot_velocity_snapshots(
@@ -57,11 +63,6 @@ def pictures(ctx, run, name, direction, h, reference, field=None):
                 "%s: %s at the end, normal x 3" % (name, field[0]),
                 times=[1e30], field=field)
             ctx.detail("softening_plot", os.path.relpath(png, RESULTS_DIR))
-        final = os.path.join(run.outdir, "points_final.csv")
-        if os.path.isfile(final):
-            s, t = plot_runout.thickness_profile(final, direction, h)
-            ctx.detail("final_thickness_max", float(t.max()))
-            ctx.detail("final_length", float(s.max() - s.min()))
     except Exception as e:  # noqa: BLE001 - a picture never fails a case
         ctx.detail("plot_error", str(e))
 

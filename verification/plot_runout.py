@@ -63,14 +63,22 @@ def cell_velocity(s, n, vs, vn, mass, h):
     return se, ne, speed
 
 
-def plot_front(series_path, body, png, title, reference=None):
-    """Front-toe displacement and velocity against time."""
+def plot_front(series_path, body, png, title, reference=None, profile=None):
+    """Front-toe displacement and velocity against time, and, with
+    profile = (s, thickness), the final thickness along the slope."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     s = read_csv_columns(series_path)
     t, u, v = s["time"], s[body + "_front"], s[body + "_front_vel"]
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    if profile is not None:
+        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(7, 8.5))
+        a3.fill_between(profile[0], 0, profile[1], color="0.6")
+        a3.set_xlabel("distance along the slope [m]")
+        a3.set_ylabel("final thickness [m]")
+        a3.grid(True, alpha=0.3)
+    else:
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6))
     a1.plot(t, u, "b-")
     a1.set_ylabel("front-toe displacement [m]")
     a2.plot(t, v, "r-")
