@@ -85,21 +85,35 @@ def rotated_runout_on_record(ctx, h):
     return float(rec["measured"]["runout"])
 
 
-@case("runout_rotated", "slide run-out on a 5 degree slope by rotated gravity (FE 22.53 m)")
-def runout_rotated(ctx):
+def run_slide(ctx, prm, grid):
+    """The slide of prm at the case's resolution (h = 0.2 m quick, 0.1 m
+    full) with snapshots every 2 s; returns (h, RunResult)."""
     h = 0.2 if ctx.quick else 0.1
     ctx.resolution = "h = %g m" % h
-    o = rotated_grid(h)
+    o = grid(h)
     o.update(snapshots(2.0))
-    r = ctx.run("runout_rotated.prm", "h%g" % h, o, primary=True)
+    return h, ctx.run(prm, "h%g" % h, o, primary=True)
+
+
+def measure_against_fe(ctx, r):
+    """runout and front_velocity_peak against the FE of VERIFICATION.md C
+    (3 % and 7 %; quick, at h = 0.2 m, 5 % and 15 %), and the stop time."""
     tol_run, tol_v = (0.05, 0.15) if ctx.quick else (0.03, 0.07)
-    ctx.measure("runout", result(r, "runout"),
+    runout = result(r, "runout")
+    ctx.measure("runout", runout,
                 between(RUNOUT_FE * (1 - tol_run), RUNOUT_FE * (1 + tol_run)), RUNOUT_FE)
     ctx.measure("front_velocity_peak", result(r, "front_velocity_peak"),
                 between(FRONT_V_FE * (1 - tol_v), FRONT_V_FE * (1 + tol_v)), FRONT_V_FE)
+    ctx.measure("stop_time", result(r, "stop_time"), REPORT)
+    return runout
+
+
+@case("runout_rotated", "slide run-out on a 5 degree slope by rotated gravity (FE 22.53 m)")
+def runout_rotated(ctx):
+    h, r = run_slide(ctx, "runout_rotated.prm", rotated_grid)
+    measure_against_fe(ctx, r)
     ctx.measure("front_velocity_peak_time", result(r, "front_velocity_peak_time"),
                 REPORT, 3.2)
-    ctx.measure("stop_time", result(r, "stop_time"), REPORT)
     ctx.measure("energy_balance_error",
                 abs(float(r.summary["results"]["final_energy_balance_error"])),
                 between(0, 0.02))
@@ -110,18 +124,8 @@ def runout_rotated(ctx):
 @case("runout_physical", "slide run-out on a physical 5 degree slope of rigid points "
       "(FE 22.53 m, and within 2 % of runout_rotated)")
 def runout_physical(ctx):
-    h = 0.2 if ctx.quick else 0.1
-    ctx.resolution = "h = %g m" % h
-    o = physical_grid(h)
-    o.update(snapshots(2.0))
-    r = ctx.run("runout_physical.prm", "h%g" % h, o, primary=True)
-    tol_run, tol_v = (0.05, 0.15) if ctx.quick else (0.03, 0.07)
-    runout = result(r, "runout")
-    ctx.measure("runout", runout,
-                between(RUNOUT_FE * (1 - tol_run), RUNOUT_FE * (1 + tol_run)), RUNOUT_FE)
-    ctx.measure("front_velocity_peak", result(r, "front_velocity_peak"),
-                between(FRONT_V_FE * (1 - tol_v), FRONT_V_FE * (1 + tol_v)), FRONT_V_FE)
-    ctx.measure("stop_time", result(r, "stop_time"), REPORT)
+    h, r = run_slide(ctx, "runout_physical.prm", physical_grid)
+    runout = measure_against_fe(ctx, r)
     # the same slide by rotated gravity at the same resolution: from the
     # runout_rotated result file when it holds that run, else run it here
     rot = rotated_runout_on_record(ctx, h)
@@ -148,11 +152,7 @@ def softening_grid(h):
 @case("runout_softening", "run-out of a strain-softening slide on a 2 degree slope "
       "(ref MPM 32.7 m, stops at ~16 s)")
 def runout_softening(ctx):
-    h = 0.2 if ctx.quick else 0.1
-    ctx.resolution = "h = %g m" % h
-    o = softening_grid(h)
-    o.update(snapshots(2.0))
-    r = ctx.run("runout_softening.prm", "h%g" % h, o, primary=True)
+    h, r = run_slide(ctx, "runout_softening.prm", softening_grid)
     ctx.measure("runout", result(r, "runout"),
                 REPORT if ctx.quick else
                 between(RUNOUT_SOFTENING * 0.9, RUNOUT_SOFTENING * 1.1), RUNOUT_SOFTENING)

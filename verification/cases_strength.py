@@ -42,6 +42,15 @@ def rate_sweep_error(ctx, label, prm):
     return abs(result(r, "N_steady") - RATE_FE["020"]) / RATE_FE["020"], r
 
 
+def rate_run(ctx, n, mu, variant, extra=None, primary=False):
+    """N_steady of prm/tbar_rate.prm at h = D/n and log-law mu (a string),
+    with further overrides."""
+    o = tbar_grid(n, 7)
+    o["Materials/clay/Rate parameter mu"] = mu
+    o.update(extra or {})
+    return result(ctx.run("tbar_rate.prm", variant, o, primary=primary), "N_steady")
+
+
 @case("tbar_rate", "T-bar in rate-dependent clay, log law mu = 0 ... 0.2 (FE table)",
       sweep=Sweep(rate_sweep_resolutions, rate_sweep_error, "N_mu020_error"))
 def tbar_rate(ctx):
@@ -51,10 +60,7 @@ def tbar_rate(ctx):
     N = {}
     for k in keys:
         with ctx.section("mu" + k):
-            o = tbar_grid(n, 7)
-            o["Materials/clay/Rate parameter mu"] = RATE_MU[k]
-            r = ctx.run("tbar_rate.prm", "mu%s_D%d" % (k, n), o, primary=(k == "0"))
-            N[k] = result(r, "N_steady")
+            N[k] = rate_run(ctx, n, RATE_MU[k], "mu%s_D%d" % (k, n), primary=(k == "0"))
             ctx.measure("N_mu" + k, N[k], fe_target(ctx, RATE_FE[k], 0.03, k == "0"),
                         RATE_FE[k])
     ctx.measure("rate_gain_mu020", N["020"] / N["0"],
@@ -64,31 +70,24 @@ def tbar_rate(ctx):
     # shear stress, as an FE contact with TAUMAX would have) instead of its
     # current, rate-enhanced strength; it must lower N at mu = 0.2
     with ctx.section("mu020_initial_interface"):
-        o = tbar_grid(n, 7)
-        o["Materials/clay/Rate parameter mu"] = "0.20"
-        o["Contact/bar/Interface strength"] = "initial"
-        r = ctx.run("tbar_rate.prm", "mu020_initial_D%d" % n, o)
-        ctx.measure("N_mu020_initial_interface", result(r, "N_steady"),
+        ctx.measure("N_mu020_initial_interface",
+                    rate_run(ctx, n, "0.20", "mu020_initial_D%d" % n,
+                             {"Contact/bar/Interface strength": "initial"}),
                     lt(N["020"]), RATE_FE["020"])
     # inertia (J number check): the physical rate is fixed, so only the
     # density scaling can lower J = rho v^2 / s_u0 (0.082 at x1000)
     with ctx.section("mu0_scaling100"):
-        o = tbar_grid(n, 7)
-        o["Materials/clay/Rate parameter mu"] = "0"
-        o["MPM/Density scaling factor"] = "100"
-        r = ctx.run("tbar_rate.prm", "mu0_ds100_D%d" % n, o)
-        ctx.measure("N_mu0_scaling100", result(r, "N_steady"),
+        ctx.measure("N_mu0_scaling100",
+                    rate_run(ctx, n, "0", "mu0_ds100_D%d" % n,
+                             {"MPM/Density scaling factor": "100"}),
                     fe_target(ctx, RATE_FE["0"], 0.03, True), RATE_FE["0"])
     if not ctx.quick:
         # window size: N_t = 100, 200, 500, 1000 at mu = 0.2 within 1 %
         Nt = {}
         for steps in (100, 500, 1000):
             with ctx.section("Nt%d" % steps):
-                o = tbar_grid(n, 7)
-                o["Materials/clay/Rate parameter mu"] = "0.20"
-                o["Materials/clay/Rate window steps"] = str(steps)
-                r = ctx.run("tbar_rate.prm", "Nt%d_D%d" % (steps, n), o)
-                Nt[steps] = result(r, "N_steady")
+                Nt[steps] = rate_run(ctx, n, "0.20", "Nt%d_D%d" % (steps, n),
+                                     {"Materials/clay/Rate window steps": str(steps)})
         Nt[200] = N["020"]
         spread = (max(Nt.values()) - min(Nt.values())) / Nt[200]
         for steps in sorted(Nt):
