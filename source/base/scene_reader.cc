@@ -990,15 +990,19 @@ namespace geompm
           c.friction_coefficient = prm.get_double("Friction coefficient");
           c.adhesion_factor      = prm.get_double("Adhesion factor");
           c.maximum_shear_stress = prm.get_double("Maximum shear stress");
-          c.interface_initial_strength = prm.get("Interface strength") != "current";
-          c.interface_reference_rate   = prm.get("Interface strength") == "reference";
+          const auto is       = prm.get("Interface strength");
+          c.interface_strength = is == "initial"   ? InterfaceStrength::initial :
+                                 is == "reference" ? InterfaceStrength::reference :
+                                                     InterfaceStrength::current;
           c.penalty              = prm.get_bool("Penalty");
           c.penalty_power        = prm.get_double("Penalty power");
           c.penalty_complement   = prm.get("Penalty form") == "complement";
           c.boundary_threshold   = prm.get_double("Boundary node mass threshold");
           c.no_separation        = prm.get_bool("No separation");
-          c.shear_area_from_soil = prm.get("Shear area") == "soil cover";
-          c.shear_area_from_gradient = prm.get("Shear area") == "mass gradient";
+          const auto area = prm.get("Shear area");
+          c.shear_area    = area == "soil cover"    ? ShearArea::soil_cover :
+                            area == "mass gradient" ? ShearArea::mass_gradient :
+                                                      ShearArea::cell;
           if (c.law == TangentialLaw::maximum_shear && c.maximum_shear_stress == 0 &&
               scene.materials[c.material].shear_strength <= 0)
             ctx.fail(where + "Maximum shear stress",

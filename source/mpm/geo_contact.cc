@@ -136,21 +136,22 @@ namespace geompm
             // Interface strength = reference: s_u0 R(gamma_dot_ref), fixed
             const auto & law        = materials_.strength(c.material);
             const double ref_factor =
-              c.interface_reference_rate && law.needs_rate_history() ?
+              c.interface_strength == InterfaceStrength::reference && law.needs_rate_history() ?
                 law.rate_factor(law.reference_rate) : 1.;
             const double tau_uniform = c.maximum_shear_stress > 0 ?
                                          c.maximum_shear_stress :
                                          c.adhesion_factor * ref_factor *
                                            materials_.spec(c.material).shear_strength;
             // tau_max = alpha s_u with the soil's operative strength at the
-            // node when it varies (depth, rate, softening; SPEC 3, 4)
+            // node when it varies (depth, rate, softening; SPEC 3, 4), or
+            // with its initial s_u0(z) (initial, reference)
+            const bool fixed_strength = c.interface_strength != InterfaceStrength::current;
             const bool local_strength = c.law == TangentialLaw::maximum_shear &&
                                         !(c.maximum_shear_stress > 0) &&
                                         variable_strength_[c.material] &&
-                                        !(c.interface_initial_strength &&
-                                          materials_.strength(c.material).gradient == 0);
+                                        !(fixed_strength && law.gradient == 0);
             if (local_strength)
-              nodal_strength(R, c.material, c.interface_initial_strength);
+              nodal_strength(R, c.material, fixed_strength);
             const std::size_t offset = std::size_t(field_of_material_[c.material]) * nodes_per_field_;
             const double soil_full_mass =
               materials_.spec(c.material).density * scene_.mpm.density_scaling * h * h;
@@ -207,7 +208,7 @@ namespace geompm
                     if (c.law == TangentialLaw::coulomb)
                       reduce = std::min(st, c.friction_coefficient * std::abs(cn));
                     else if (c.law == TangentialLaw::maximum_shear &&
-                             (boundary_node || c.shear_area_from_gradient))
+                             (boundary_node || c.shear_area == ShearArea::mass_gradient))
                       {
                         // interface area A_i = h (SPEC 3), or h times the soil's
                         // cover of the node (a node half under a block's end
@@ -219,11 +220,12 @@ namespace geompm
                         // times the soil's cover of the node's support outside
                         // the body, m_s / (rho_s (h^2 - m_r/rho_r))
                         const double area =
-                          c.shear_area_from_gradient ?
+                          c.shear_area == ShearArea::mass_gradient ?
                             std::hypot(R.grad_x[node], R.grad_y[node]) * h * h / full_mass *
                               std::min(1., ms / (soil_full_mass *
                                                  std::max(1e-3, 1. - mr / full_mass))) :
-                          c.shear_area_from_soil ? h * std::min(1., ms / (0.5 * soil_full_mass)) :
+                          c.shear_area == ShearArea::soil_cover ?
+                            h * std::min(1., ms / (0.5 * soil_full_mass)) :
                                                    h;
                         const double tau_max =
                           local_strength && interface_weight_[node] > 0 ?

@@ -45,7 +45,6 @@ namespace geompm
     std::vector<double> front0;     ///< initial front position of each body (probe)
     std::vector<double> last_front; ///< at the last row
     double last_front_time = 0;
-    double max_speed  = 0;          ///< of the deformable points, at the last row
     double rest_start = -1;         ///< stop detection: time the rest began (-1: moving)
     bool   at_rest    = false;      ///< stop detection fired
   };
@@ -1119,8 +1118,7 @@ namespace geompm
     // the largest speed with which a point moved in the last step: the
     // grid velocity at the point, which moves it (a FLIP point velocity
     // can keep a grid-invisible oscillation long after the flow stopped)
-    output_->max_speed = max_motion_speed_;
-    row.push_back(output_->max_speed);
+    row.push_back(max_motion_speed_);
     // front-toe probe: the foremost point along d; its velocity as the
     // change of that position since the last row
     if (output_->front0.empty())
@@ -1171,17 +1169,16 @@ namespace geompm
   void MpmSolver::write_snapshot()
   {
     auto &            o = *output_;
-    std::ostringstream name;
-    name << "points_" << std::setw(5) << std::setfill('0') << o.snapshot_count << ".vtu";
+    std::ostringstream stem;
+    stem << "points_" << std::setw(5) << std::setfill('0') << o.snapshot_count;
     const auto su = point_strengths();
-    write_points_vtu(o.dir + "/" + name.str(), points_, su.empty() ? nullptr : &su);
-    o.points_pvd.add(time_, name.str());
+    write_points_vtu(o.dir + "/" + stem.str() + ".vtu", points_, su.empty() ? nullptr : &su);
+    o.points_pvd.add(time_, stem.str() + ".vtu");
     if (scene_.output.snapshot_csv)
       {
-        std::ostringstream csv;
-        csv << "points_" << std::setw(5) << std::setfill('0') << o.snapshot_count << ".csv";
         const auto vg = point_grid_velocities();
-        write_points_csv(o.dir + "/" + csv.str(), points_, su.empty() ? nullptr : &su, &vg);
+        write_points_csv(o.dir + "/" + stem.str() + ".csv", points_, su.empty() ? nullptr : &su,
+                         &vg);
       }
     o.last_snapshot_time = time_;
     o.points_pvd.write(o.dir + "/points.pvd");
@@ -1350,7 +1347,7 @@ namespace geompm
             // slower than Stop speed for Stop duration
             if (scene_.time.stop_speed > 0)
               {
-                if (o.max_speed >= scene_.time.stop_speed)
+                if (max_motion_speed_ >= scene_.time.stop_speed)
                   o.rest_start = -1;
                 else if (o.rest_start < 0)
                   o.rest_start = time_;

@@ -178,6 +178,22 @@ namespace geompm
     double pressure = 0;
   };
 
+  /// The s_u of a maximum-shear interface tau_max = alpha s_u.
+  enum class InterfaceStrength
+  {
+    current,  ///< the soil's operative strength at the node (depth, rate, softening)
+    initial,  ///< its initial strength s_u0(z) at the node (fixed)
+    reference ///< s_u0(z) R(gamma_dot_ref): s_u,ref with Herschel-Bulkley (fixed)
+  };
+
+  /// The interface area A_i of a node for the maximum-shear force.
+  enum class ShearArea
+  {
+    cell,         ///< A = h at the boundary nodes (SPEC 3)
+    soil_cover,   ///< h min(1, m_s / (rho_s h^2 / 2)) at the boundary nodes
+    mass_gradient ///< |grad m_r| / rho_r x the soil's cover, at every contact node
+  };
+
   /// One Geo-contact pair: a deformable material against a rigid body.
   struct ContactPairSpec
   {
@@ -188,23 +204,13 @@ namespace geompm
     double        friction_coefficient = 0;  ///< Coulomb mu
     double        adhesion_factor      = 1;  ///< alpha: tau_max = alpha s_u
     double        maximum_shear_stress = 0;  ///< given tau_max (0: alpha s_u)
-    /// maximum shear with alpha s_u: s_u is the soil's initial strength
-    /// s_u0(z) at the node (no rate factor, no softening) instead of its
-    /// current operative strength
-    bool          interface_initial_strength = false;
-    /// ... times R(gamma_dot_ref) (s_u,ref with Herschel-Bulkley)
-    bool          interface_reference_rate = false;
+    InterfaceStrength interface_strength = InterfaceStrength::current;
     bool          penalty              = true;
     double        penalty_power        = 6;  ///< K
     /// f_p = 1 - (s'/h)^K (-> Bardenhagen as K -> infinity) instead of
     /// SPEC 3's (1 - s'/h)^K
     bool          penalty_complement   = false;
-    /// maximum shear: interface area of a node from the soil's nodal mass
-    /// (h * min(1, m_s / (rho_s h^2 / 2))) instead of h
-    bool          shear_area_from_soil = false;
-    /// maximum shear: interface area of a node |grad m_r| / rho_r (the
-    /// surface length its shape function covers), at every contact node
-    bool          shear_area_from_gradient = false;
+    ShearArea     shear_area           = ShearArea::cell;
     double        boundary_threshold   = 0.51;
     bool          no_separation        = false;
   };
