@@ -17,6 +17,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # VTK 9.1 (Debian 12): name the modules, otherwise its config asks for Qt5.
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 
+# gmsh's C++ API (libgmsh-dev): the FE solver's meshes and RITSS remeshing
+find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
+find_library(GMSH_LIBRARY gmsh REQUIRED)
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
@@ -28,11 +32,18 @@ list(REMOVE_ITEM GEOMPM_SOURCES ${CMAKE_SOURCE_DIR}/source/main.cc)
 add_library(geompm_core STATIC ${GEOMPM_SOURCES})
 target_include_directories(geompm_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_compile_definitions(geompm_core PRIVATE GEOMPM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(geompm_core ${VTK_LIBRARIES} Eigen3::Eigen)
+target_include_directories(geompm_core PRIVATE ${GMSH_INCLUDE_DIR})
+target_link_libraries(geompm_core ${VTK_LIBRARIES} Eigen3::Eigen ${GMSH_LIBRARY})
 deal_ii_setup_target(geompm_core)
 if(GEOMPM_NATIVE)
   target_compile_options(geompm_core PRIVATE -O3 -march=native)
 endif()
+
+# -rdynamic (deal.II) exports every symbol of the executable, and libgmsh
+# carries its own Eigen: keep our Eigen instantiations (built with
+# -march=native) hidden so that gmsh does not bind to them
+set_source_files_properties(${CMAKE_SOURCE_DIR}/source/analysis/drag_fit.cc PROPERTIES
+  COMPILE_OPTIONS "-fvisibility=hidden;-fvisibility-inlines-hidden")
 
 add_executable(geompm ${CMAKE_SOURCE_DIR}/source/main.cc)
 target_link_libraries(geompm geompm_core)

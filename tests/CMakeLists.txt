@@ -14,7 +14,8 @@ foreach(case bar_vibration two_disks objectivity geostatic
              tbar_smooth tbar_rough tbar_penalty stress_ppc
              block_runout strip_footing wedge pipe_nc tbar_rate tbar_softening
              stress_incompressible runout_rotated runout_physical runout_centrifuge
-             stress_cfl pipe_drag stress_impact slide_impact strip_footing_fe)
+             stress_cfl pipe_drag stress_impact slide_impact strip_footing_fe tbar_smooth_fe
+             tbar_rough_fe)
   add_test(NAME verification_quick.${case}
            COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run --quick ${case}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
@@ -26,3 +27,4 @@ foreach(case bar_vibration two_disks objectivity geostatic
   set_tests_properties(verification.${case} PROPERTIES LABELS verification
                        ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 7200)
 endforeach()
+

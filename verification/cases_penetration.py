@@ -256,6 +256,81 @@ def strip_footing_fe(ctx):
 
 
 # ---------------------------------------------------------------------------
+# T-bar with the RITSS FE (issue 5): the same prm/tbar_smooth.prm with
+# Solver = FE. P2 triangles of D/n at the bar growing by 1.2 per element to
+# D/4, re-meshed every 10 increments; the bar advances 0.05 element sizes
+# per increment (Delta w = D/(20 n): larger increments lower N, by 1.5 % at
+# D/200 with D/40 elements). The prm holds the rear of the bar in contact
+# (FE/Hold contact): the limit-analysis band is for full flow, and the
+# 9.6 kPa surcharge leaves the back of the bar at ~0.4 kPa, where a
+# tension-free contact opens and N drifts down ~1.5 % per 0.1 D.
+
+def tbar_fe_overrides(n, extra=None):
+    o = {"Solver": "FE", "FE/Fine element size": g(TBAR_D / n),
+         "FE/Coarse element size": g(TBAR_D / 4), "FE/Growth ratio": "1.2",
+         "FE/Increments": str(20 * n), "FE/Remesh interval": "10",
+         "FE/Maximum Newton iterations": "40"}
+    o.update(extra or {})
+    return o
+
+
+def tbar_fe_details(ctx, r, suffix=""):
+    for k in ("dofs", "cells", "steps", "increment_cuts", "newton_iterations", "remeshes",
+              "worst_quality", "worst_mapping_reaction_change"):
+        ctx.detail(k + suffix, r.summary.get(k))
+    ctx.detail("wall_seconds" + suffix, r.wall_seconds)
+
+
+def tbar_fe_resolutions(quick):
+    return [("D/%d at the bar" % n, TBAR_D / n, {"n": n}) for n in ((10, 20) if quick else (10, 20, 40))]
+
+
+def tbar_fe_sweep_error(ctx, label, prm):
+    n = prm["n"]
+    r = ctx.run("tbar_smooth.prm", "sweep_D%d" % n, tbar_fe_overrides(n))
+    N = result(r, "N_steady")
+    lo, hi = N_LA
+    return (0.0 if lo <= N <= hi else min(abs(N - lo), abs(N - hi)) / lo), r
+
+
+@case("tbar_smooth_fe", "FE (RITSS): smooth T-bar, N against the limit-analysis band "
+      "9.14-9.20 within 1 %", sweep=Sweep(tbar_fe_resolutions, tbar_fe_sweep_error, "N_band_error"))
+def tbar_smooth_fe(ctx):
+    n, tol = (20, 0.03) if ctx.quick else (40, 0.01)
+    ctx.resolution = ("FE RITSS, P2 triangles D/%d at the bar to D/4, %d increments to "
+                      "w/D = 1, re-mesh every 10" % (n, 20 * n))
+    r = ctx.run("tbar_smooth.prm", "D%d" % n, tbar_fe_overrides(n), primary=True)
+    ctx.measure("N_steady", result(r, "N_steady"),
+                between(N_LA[0] * (1 - tol), N_LA[1] * (1 + tol)), list(N_LA))
+    ctx.measure("oscillation", result(r, "oscillation"), REPORT)
+    tbar_fe_details(ctx, r)
+
+
+@case("tbar_rough_fe", "FE (RITSS): rough T-bar, maximum shear alpha = 1 and 0.5, "
+      "within 2 % of 11.94 and 10.82")
+def tbar_rough_fe(ctx):
+    # full: D/40 to w/D = 1 (N over 0.6-1.0); quick: D/20 to w/D = 0.3
+    # with N over w/D in [0.2, 0.3] (N is steady from w/D ~ 0.1)
+    n, tol = (20, 0.02) if ctx.quick else (40, 0.02)
+    quick = {"Time/End time": "2.4", "FE/Increments": "120",
+             "Results/N_steady/Window": "-0.012, -0.008",
+             "Results/oscillation/Window": "-0.012, -0.008"} if ctx.quick else {}
+    ctx.resolution = ("FE RITSS, P2 triangles D/%d at the bar to D/4, the bar 0.05 elements "
+                      "per increment, re-mesh every 10, N over w/D in %s"
+                      % (n, "[0.2, 0.3]" if ctx.quick else "[0.6, 1.0]"))
+    for key, alpha in (("a1", "1"), ("a05", "0.5")):
+        with ctx.section(key):
+            o = {"Contact/bar/Tangential": "maximum shear", "Contact/bar/Adhesion factor": alpha}
+            o.update(quick)
+            r = ctx.run("tbar_smooth.prm", "%s_D%d" % (key, n), tbar_fe_overrides(n, o),
+                        primary=(key == "a1"))
+            ref = N_ROUGH[key]
+            ctx.measure("N_steady_" + key, result(r, "N_steady"),
+                        between(ref * (1 - tol), ref * (1 + tol)), ref)
+            tbar_fe_details(ctx, r, "_" + key)
+
+
+# ---------------------------------------------------------------------------
 # wedge (VERIFICATION.md B): N = V/(s_u L_w), L_w = z tan 30 deg; MPM side,
 # to be compared with our FE (issue 5). The flow is self-similar, so N is
 # the mean over z in [0.015, 0.03] m.

@@ -142,6 +142,35 @@ namespace geompm
       prm.declare_entry("Maximum Newton iterations", "25", Patterns::Integer(1),
                         "Solver = FE: an increment that has not converged by then stops "
                         "the run (status unstable).");
+      prm.declare_entry("Coarse element size", "0", Patterns::Double(0),
+                        "Solver = FE with a circle, wedge or polygon structure: the largest "
+                        "element size, far from the structure (0 = Grid/Cell size).");
+      prm.declare_entry("Remesh interval", "10", Patterns::Integer(0),
+                        "Solver = FE (RITSS): re-mesh the deformed soil every this many "
+                        "increments (0 = only on element quality).");
+      prm.declare_entry("Minimum quality", "0.3", Patterns::Double(0, 1),
+                        "Solver = FE (RITSS): re-mesh when an element's quality 4 sqrt(3) "
+                        "A / sum l^2 falls below this.");
+      prm.declare_entry("State mapping", "nodal", Patterns::Selection("cell|nodal"),
+                        "Solver = FE (RITSS): at a re-mesh a new Gauss point takes the "
+                        "linear field through the 3 Gauss points of the old cell around it "
+                        "(cell), or the old state recovered at the vertices and "
+                        "interpolated (nodal, smoother). Either is returned to the yield "
+                        "surface where it overshoots.");
+      prm.declare_entry("Rate measure", "increments", Patterns::Selection("increments|tensor"),
+                        "Solver = FE (RITSS) with a rate law: the strain rate is the "
+                        "maximum shear strain since the last remesh over its time, the "
+                        "strain being the sum of the increments' maximum shear strains "
+                        "(increments) or the maximum shear of the strain tensor accumulated "
+                        "since the remesh (tensor, as a small-strain analysis between "
+                        "remeshes sees it).");
+      prm.declare_entry("Hold contact", "false", Patterns::Bool(),
+                        "Solver = FE (RITSS): a soil node that has touched the structure "
+                        "stays in contact (full flow, as the limit analyses of a deep T-bar "
+                        "assume); the MPM is not affected.");
+      prm.declare_entry("Contact penalty", "10", Patterns::Double(0),
+                        "Solver = FE (RITSS): normal and tangential contact penalty per "
+                        "unit length, as a multiple of G / Fine element size.");
       prm.leave_subsection();
 
       prm.enter_subsection("Loads");
@@ -573,6 +602,15 @@ namespace geompm
       scene.fe.max_iterations   = prm.get_integer("Maximum Newton iterations");
       scene.fe.fine_size        = prm.get_double("Fine element size");
       scene.fe.growth_ratio     = prm.get_double("Growth ratio");
+      scene.fe.coarse_size      = prm.get_double("Coarse element size");
+      scene.fe.remesh_interval  = prm.get_integer("Remesh interval");
+      scene.fe.minimum_quality  = prm.get_double("Minimum quality");
+      scene.fe.contact_penalty  = prm.get_double("Contact penalty");
+      scene.fe.cell_mapping     = prm.get("State mapping") == "cell";
+      scene.fe.hold_contact     = prm.get_bool("Hold contact");
+      scene.fe.tensor_rate      = prm.get("Rate measure") == "tensor";
+      if (!(scene.fe.contact_penalty > 0))
+        ctx.fail("FE/Contact penalty", "expected a positive multiple of G / Fine element size");
       prm.leave_subsection();
 
       prm.enter_subsection("Grid");

@@ -1,6 +1,7 @@
 #include <geompm/base/scene_reader.h>
 #include <geompm/fe/fe_solver.h>
 #include <geompm/fe/return_mapping.h>
+#include <geompm/fe/ritss_solver.h>
 #include <geompm/geometry/seeding.h>
 #include <geompm/io/output.h>
 #include <geompm/io/results.h>
@@ -44,7 +45,7 @@ namespace geompm
     Triangulation<2>   tria;
     FESystem<2>        fe{FE_SimplexP<2>(2), 2};
     MappingFE<2>       mapping{FE_SimplexP<2>(1)};
-    QGaussSimplex<2>   quadrature{2}; // 3 points, degree 2
+    Quadrature<2>      quadrature = three_point_rule();
     DoFHandler<2>      dof{tria};
     AffineConstraints<double> constraints; // homogeneous: Newton corrections
     std::vector<types::global_dof_index> footing_x, footing_y; // footing dofs
@@ -296,6 +297,12 @@ namespace geompm
 
   int FeSolver::run()
   {
+    // a rigid rectangle on the soil's top face: the footing solver on its
+    // tensor mesh; any other structure: RITSS with contact
+    for (const auto &b : impl_->scene.bodies)
+      if (b.rigid && b.shape != "rectangle")
+        return RitssSolver(impl_->scene).run();
+
     namespace fs  = std::filesystem;
     using clock   = std::chrono::steady_clock;
     const auto t0 = clock::now();

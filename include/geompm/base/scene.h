@@ -176,6 +176,25 @@ namespace geompm
     /// everywhere); it grows by growth_ratio per element to the cell size
     double   fine_size    = 0;
     double   growth_ratio = 1.2;
+    /// RITSS (a circle, wedge or polygon structure): the far-field element
+    /// size (0: the cell size), re-meshing every remesh_interval
+    /// increments or when an element's quality drops below
+    /// minimum_quality, and the contact penalty per unit length as a
+    /// multiple of G / fine_size
+    double   coarse_size     = 0;
+    unsigned remesh_interval = 10;
+    double   minimum_quality = 0.3;
+    double   contact_penalty = 10;
+    /// state mapping at a re-mesh: the old cell's own linear field (true)
+    /// or nodal recovery and interpolation (false)
+    bool     cell_mapping = false;
+    /// hold every node that has touched the structure in contact (FE only;
+    /// the full-flow condition of the deep T-bar)
+    bool     hold_contact = false;
+    /// the rate's strain since the last remesh: the maximum shear of the
+    /// accumulated strain tensor (true) or the sum of the increments'
+    /// maximum shear strains (false)
+    bool     tensor_rate = false;
   };
 
   struct GeostaticSpec

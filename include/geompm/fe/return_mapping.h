@@ -2,12 +2,25 @@
 // von Mises return mapping with its consistent tangent for the FE solver
 // (SPEC 5). Uses deal.II tensors: include it only from FE code and tests.
 
+#include <deal.II/base/quadrature.h>
 #include <deal.II/base/symmetric_tensor.h>
 
 #include <cmath>
 
 namespace geompm
 {
+  /// The 3-point rule of the 6-node triangle (RITSS, Abaqus CPE6): points
+  /// (1/6, 1/6), (2/3, 1/6), (1/6, 2/3), weight 1/6 each; exact for
+  /// quadratics, so for the stiffness of a straight-sided P2 element.
+  /// (deal.II's QGaussSimplex<2>(2) has 4 points.)
+  inline dealii::Quadrature<2> three_point_rule()
+  {
+    using dealii::Point;
+    return dealii::Quadrature<2>({Point<2>(1. / 6, 1. / 6), Point<2>(2. / 3, 1. / 6),
+                                  Point<2>(1. / 6, 2. / 3)},
+                                 {1. / 6, 1. / 6, 1. / 6});
+  }
+
   /// 3D (plane strain) small strain of a 2D symmetric gradient.
   inline dealii::SymmetricTensor<2, 3> embed(const dealii::SymmetricTensor<2, 2> &e)
   {
