@@ -1,5 +1,6 @@
 #include <geompm/base/scene_reader.h>
 #include <geompm/fe/fe_solver.h>
+#include <geompm/fe/increment_loop.h>
 #include <geompm/fe/return_mapping.h>
 #include <geompm/fe/ritss_solver.h>
 #include <geompm/geometry/seeding.h>
@@ -357,8 +358,6 @@ namespace geompm
 
     SparseDirectUMFPACK direct;
     double   ux = 0, uy = 0;
-    unsigned total_iterations = 0, step = 0, cuts = 0;
-    std::string status = "completed", message;
     auto last_progress = clock::now();
     // One increment from t to t + h: Newton from the last increment's
     // displacement increment (scaled) as predictor, with the prescribed
@@ -397,74 +396,37 @@ namespace geompm
       return 0;
     };
     const double t_end = scene.time.end_time;
-    double       t = 0, h = dt;
-    while (t < t_end * (1 - 1e-12))
-      {
-        const double   try_h = std::min(h, t_end - t);
-        const unsigned its   = increment(t, try_h);
-        if (its == 0)
-          {
-            // bisect the increment (near collapse a perfectly plastic
-            // mechanism forms and a full increment may not converge)
-            h = 0.5 * try_h;
-            ++cuts;
-            if (h < dt / 1024)
-              {
-                status = "unstable";
-                std::ostringstream s;
-                s << "increment " << step + 1 << " (t = " << t << "): Newton did not converge in "
-                  << scene.fe.max_iterations << " iterations, even with the increment cut to "
-                  << try_h;
-                message = s.str();
-                std::cerr << "geompm: " << message << std::endl;
-                break;
-              }
-            continue;
-          }
-        ++step;
-        total_iterations += its;
+    const auto   loop  = run_increments(
+      t_end, dt, scene.fe.max_iterations, increment,
+      [&](const double t, const double h, const unsigned its, const IncrementLoop &L) {
         I.u += I.du;
         I.stress = I.trial;
         last_du  = I.du;
-        last_h   = try_h;
-        const auto v = velocity(t + 0.5 * try_h);
-        ux += v[0] * try_h;
-        uy += v[1] * try_h;
-        t += try_h;
-        write_row(t, step, its, ux, uy);
-        h = std::min(dt, 2 * try_h);
+        last_h   = h;
+        const auto v = velocity(t + 0.5 * h);
+        ux += v[0] * h;
+        uy += v[1] * h;
+        write_row(t + h, L.steps, its, ux, uy);
         if (scene.output.progress_interval > 0 &&
             std::chrono::duration<double>(clock::now() - last_progress).count() >=
               scene.output.progress_interval)
           {
             last_progress = clock::now();
-            std::cout << "  t = " << t << " / " << t_end << "  increment " << step << "  Newton "
-                      << its << "  plastic points " << I.n_plastic << std::endl;
+            std::cout << "  t = " << t + h << " / " << t_end << "  increment " << L.steps
+                      << "  Newton " << its << "  plastic points " << I.n_plastic << std::endl;
           }
-      }
+      });
     const double wall = std::chrono::duration<double>(clock::now() - t0).count();
-    JsonObject j;
-    j.add("scene", scene.name)
-      .add("solver", "FE")
-      .add("status", status)
-      .add("message", message)
-      .add("parameter_file", scene.parameter_file)
-      .add("wall_seconds", wall)
-      .add("steps", step)
-      .add("time", t)
-      .add("increment_cuts", cuts)
-      .add("cells", I.tria.n_active_cells())
-      .add("dofs", I.dof.n_dofs())
-      .add("newton_iterations", total_iterations)
-      .add("element", "P2 triangle (FE_SimplexP(2)), 3-point Gauss");
+    JsonObject   j    = fe_summary(scene, loop, wall, I.tria.n_active_cells(), I.dof.n_dofs());
+    j.add("element", "P2 triangle (FE_SimplexP(2)), 3-point Gauss");
     JsonObject r;
     for (const auto &spec : scene.results)
       r.add(spec.name, named_result(spec, cols, rows));
     j.add("results", r);
     j.write(dir + "/summary.json");
-    std::cout << "geompm: " << status << " after " << step << " increments (" << cuts
-              << " cut), "
-              << total_iterations << " Newton iterations, wall " << wall << " s" << std::endl;
-    return status == "completed" ? 0 : 3;
+    std::cout << "geompm: " << loop.status << " after " << loop.steps << " increments ("
+              << loop.cuts << " cut), " << loop.iterations << " Newton iterations, wall " << wall
+              << " s" << std::endl;
+    return loop.status == "completed" ? 0 : 3;
   }
 } // namespace geompm

@@ -1,4 +1,5 @@
 #include <geompm/base/scene_reader.h>
+#include <geompm/fe/increment_loop.h>
 #include <geompm/fe/mesher.h>
 #include <geompm/fe/return_mapping.h>
 #include <geompm/fe/rigid_surface.h>
@@ -1030,9 +1031,8 @@ namespace geompm
 
     SparseDirectUMFPACK direct;
     std::array<double, 2> ux{{0, 0}};
-    unsigned    total_iterations = 0, step = 0, cuts = 0, n_remesh = 0;
+    unsigned    n_remesh      = 0;
     double      worst_quality = 1, worst_mapping = 0;
-    std::string status = "completed", message;
     auto        last_progress = clock::now();
     double         assemble_seconds = 0, solve_seconds = 0, remesh_seconds = 0;
     unsigned       factorisations = 0;
@@ -1125,45 +1125,23 @@ namespace geompm
       return 0;
     };
     const double t_end = scene.time.end_time;
-    double       t = 0, h = dt;
     I.start_increment();
-    while (t < t_end * (1 - 1e-12))
-      {
-        const double   try_h = std::min(h, t_end - t);
-        const unsigned its   = increment(t, try_h);
-        if (its == 0)
-          {
-            h = 0.5 * try_h;
-            ++cuts;
-            if (h < dt / 1024)
-              {
-                status = "unstable";
-                std::ostringstream s;
-                s << "increment " << step + 1 << " (t = " << t << "): Newton did not converge in "
-                  << scene.fe.max_iterations << " iterations, even with the increment cut to "
-                  << try_h;
-                message = s.str();
-                std::cerr << "geompm: " << message << std::endl;
-                break;
-              }
-            continue;
-          }
-        ++step;
-        total_iterations += its;
-        const auto v = velocity(t + 0.5 * try_h);
-        ux[0] += v[0] * try_h;
-        ux[1] += v[1] * try_h;
+    const auto loop = run_increments(
+      t_end, dt, scene.fe.max_iterations, increment,
+      [&](const double t0_inc, const double h, const unsigned its, const IncrementLoop &L) {
+        const auto v = velocity(t0_inc + 0.5 * h);
+        ux[0] += v[0] * h;
+        ux[1] += v[1] * h;
         last_du = I.du;
-        last_h  = try_h;
+        last_h  = h;
         I.commit();
-        I.time_since_remesh += try_h;
-        t += try_h;
-        write_row(t, step, its, ux[0], ux[1]);
-        h = std::min(dt, 2 * try_h);
+        I.time_since_remesh += h;
+        const double t = t0_inc + h;
+        write_row(t, L.steps, its, ux[0], ux[1]);
         const double quality = I.min_quality();
         worst_quality        = std::min(worst_quality, quality);
         if (t < t_end * (1 - 1e-12) &&
-            ((scene.fe.remesh_interval > 0 && step % scene.fe.remesh_interval == 0) ||
+            ((scene.fe.remesh_interval > 0 && L.steps % scene.fe.remesh_interval == 0) ||
              quality < scene.fe.minimum_quality))
           {
             const unsigned cells_before = I.tria.n_active_cells();
@@ -1172,10 +1150,10 @@ namespace geompm
             const auto     r0           = clock::now();
             const double   change       = I.remesh(cells_after, q_after);
             remesh_seconds += std::chrono::duration<double>(clock::now() - r0).count();
-            last_h                      = 0; // the predictor's dofs are gone
+            last_h = 0; // the predictor's dofs are gone
             ++n_remesh;
             worst_mapping = std::max(worst_mapping, std::abs(change));
-            remeshes << step << ',' << t << ',' << cells_before << ',' << quality << ','
+            remeshes << L.steps << ',' << t << ',' << cells_before << ',' << quality << ','
                      << cells_after << ',' << q_after << ',' << change << '\n';
           }
         I.start_increment();
@@ -1184,11 +1162,11 @@ namespace geompm
               scene.output.progress_interval)
           {
             last_progress = clock::now();
-            std::cout << "  t = " << t << " / " << t_end << "  increment " << step << "  Newton "
-                      << its << "  remeshes " << n_remesh << "  cells " << I.tria.n_active_cells()
-                      << "  F = " << rows.back()[7] << std::endl;
+            std::cout << "  t = " << t << " / " << t_end << "  increment " << L.steps
+                      << "  Newton " << its << "  remeshes " << n_remesh << "  cells "
+                      << I.tria.n_active_cells() << "  F = " << rows.back()[7] << std::endl;
           }
-      }
+      });
     I.write_vtu(dir + "/fe_final.vtu");
     {
       // the Gauss points' state, for scripts
@@ -1204,20 +1182,8 @@ namespace geompm
         }
     }
     const double wall = std::chrono::duration<double>(clock::now() - t0).count();
-    JsonObject   j;
-    j.add("scene", scene.name)
-      .add("solver", "FE")
-      .add("status", status)
-      .add("message", message)
-      .add("parameter_file", scene.parameter_file)
-      .add("wall_seconds", wall)
-      .add("steps", step)
-      .add("time", t)
-      .add("increment_cuts", cuts)
-      .add("cells", I.tria.n_active_cells())
-      .add("dofs", I.dof.n_dofs())
-      .add("newton_iterations", total_iterations)
-      .add("remeshes", n_remesh)
+    JsonObject   j    = fe_summary(scene, loop, wall, I.tria.n_active_cells(), I.dof.n_dofs());
+    j      .add("remeshes", n_remesh)
       .add("assembly_seconds", assemble_seconds)
       .add("solver_seconds", solve_seconds)
       .add("factorisations", factorisations)
@@ -1230,9 +1196,9 @@ namespace geompm
       r.add(spec.name, named_result(spec, cols, rows));
     j.add("results", r);
     j.write(dir + "/summary.json");
-    std::cout << "geompm: " << status << " after " << step << " increments (" << cuts << " cut), "
-              << n_remesh << " remeshes, " << total_iterations << " Newton iterations, wall "
-              << wall << " s" << std::endl;
-    return status == "completed" ? 0 : 3;
+    std::cout << "geompm: " << loop.status << " after " << loop.steps << " increments ("
+              << loop.cuts << " cut), " << n_remesh << " remeshes, " << loop.iterations
+              << " Newton iterations, wall " << wall << " s" << std::endl;
+    return loop.status == "completed" ? 0 : 3;
   }
 } // namespace geompm

@@ -1,0 +1,84 @@
+#pragma once
+// The adaptive displacement-increment loop and the summary keys shared by
+// the FE solvers (footing and RITSS). Plain C++: no deal.II.
+
+#include <geompm/base/scene.h>
+#include <geompm/io/output.h>
+
+#include <algorithm>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+namespace geompm
+{
+  struct IncrementLoop
+  {
+    unsigned    steps = 0, cuts = 0, iterations = 0;
+    double      time = 0;
+    std::string status = "completed", message;
+  };
+
+  /// Increments of size dt over [0, t_end]. solve(t, h) tries the
+  /// increment from t to t + h and returns its Newton iterations (0: not
+  /// converged); a failed increment is halved (near collapse a perfectly
+  /// plastic mechanism forms and a full increment may not converge), and
+  /// below dt/1024 the loop stops with status "unstable". A converged one
+  /// is committed by accept(t, h, iterations, loop) (loop.steps already
+  /// counts it) and the next one is doubled back towards dt.
+  template <class Solve, class Accept>
+  IncrementLoop run_increments(const double t_end, const double dt, const unsigned max_iterations,
+                               Solve &&solve, Accept &&accept)
+  {
+    IncrementLoop L;
+    double        h = dt;
+    while (L.time < t_end * (1 - 1e-12))
+      {
+        const double   try_h = std::min(h, t_end - L.time);
+        const unsigned its   = solve(L.time, try_h);
+        if (its == 0)
+          {
+            h = 0.5 * try_h;
+            ++L.cuts;
+            if (h < dt / 1024)
+              {
+                L.status = "unstable";
+                std::ostringstream s;
+                s << "increment " << L.steps + 1 << " (t = " << L.time
+                  << "): Newton did not converge in " << max_iterations
+                  << " iterations, even with the increment cut to " << try_h;
+                L.message = s.str();
+                std::cerr << "geompm: " << L.message << std::endl;
+                break;
+              }
+            continue;
+          }
+        ++L.steps;
+        L.iterations += its;
+        accept(L.time, try_h, its, L);
+        L.time += try_h;
+        h = std::min(dt, 2 * try_h);
+      }
+    return L;
+  }
+
+  /// The summary.json keys every FE run writes.
+  inline JsonObject fe_summary(const Scene &scene, const IncrementLoop &L, const double wall,
+                               const unsigned cells, const unsigned dofs)
+  {
+    JsonObject j;
+    j.add("scene", scene.name)
+      .add("solver", "FE")
+      .add("status", L.status)
+      .add("message", L.message)
+      .add("parameter_file", scene.parameter_file)
+      .add("wall_seconds", wall)
+      .add("steps", L.steps)
+      .add("time", L.time)
+      .add("increment_cuts", L.cuts)
+      .add("cells", cells)
+      .add("dofs", dofs)
+      .add("newton_iterations", L.iterations);
+    return j;
+  }
+} // namespace geompm
