@@ -109,7 +109,7 @@ namespace geompm
       double                  weight = 0;     // tributary length
       double                  sag = 0;        // midside: gap of the straight edge's midpoint
       Point<2>                X;              // position at the increment's start
-      double                  tau = 0, tau_trial = 0; // tangential traction per length (last, trial)
+      double                  tau_trial = 0; // tangential traction per length
       bool                    active = false, active_trial = false;
     };
     std::vector<ContactNode> contact_nodes;
@@ -644,10 +644,7 @@ namespace geompm
   {
     state = trial;
     for (auto &n : contact_nodes)
-      {
-        n.active = n.active_trial;
-        n.tau    = n.tau_trial;
-      }
+      n.active = n.active_trial;
     // move the vertices with the increment
     std::vector<bool> moved(tria.n_vertices(), false);
     for (const auto &cell : dof.active_cell_iterators())
