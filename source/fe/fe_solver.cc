@@ -263,19 +263,7 @@ namespace geompm
                                       2 * G * deviator(de);
             n_plastic += von_mises_return(s, D, K, G, su);
             trial[k] = s;
-            const double JxW = fev.JxW(q);
-            for (unsigned i = 0; i < nd; ++i)
-              B[i] = embed(fev[disp].symmetric_gradient(i, q));
-            for (unsigned i = 0; i < nd; ++i)
-              {
-                cell_f_internal(i) += (s * B[i]) * JxW;
-                if (with_matrix)
-                  {
-                    const SymmetricTensor<2, 3> DB = D * B[i];
-                    for (unsigned j = 0; j < nd; ++j)
-                      cell_matrix(i, j) += (DB * B[j]) * JxW;
-                  }
-              }
+            add_gauss_point(fev, q, s, D, with_matrix, B, cell_f_internal, cell_matrix);
           }
         for (unsigned i = 0; i < nd; ++i)
           {

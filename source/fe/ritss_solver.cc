@@ -537,19 +537,7 @@ namespace geompm
             st[s_exx]   = s0[s_exx] + e2[0][0];
             st[s_eyy]   = s0[s_eyy] + e2[1][1];
             st[s_exy]   = s0[s_exy] + e2[0][1];
-            const double JxW = fev.JxW(q);
-            for (unsigned i = 0; i < nd; ++i)
-              B[i] = embed(fev[disp].symmetric_gradient(i, q));
-            for (unsigned i = 0; i < nd; ++i)
-              {
-                cell_f(i) += (sigma * B[i]) * JxW;
-                if (with_matrix)
-                  {
-                    const SymmetricTensor<2, 3> DB = D * B[i];
-                    for (unsigned j = 0; j < nd; ++j)
-                      cell_matrix(i, j) += (DB * B[j]) * JxW;
-                  }
-              }
+            add_gauss_point(fev, q, sigma, D, with_matrix, B, cell_f, cell_matrix);
           }
         for (unsigned i = 0; i < nd; ++i)
           {

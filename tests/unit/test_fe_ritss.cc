@@ -94,9 +94,13 @@ TEST(FeMesher, RectangleLessDiskAndRemeshOfItsLoop)
           EXPECT_LT(std::hypot(b[0] - a[0], b[1] - a[1]), 1.5 * fine);
         }
       else if (id == boundary_id::left)
-        EXPECT_TRUE(std::abs(a[0]) < 1e-12 && std::abs(b[0]) < 1e-12);
+        {
+          EXPECT_TRUE(std::abs(a[0]) < 1e-12 && std::abs(b[0]) < 1e-12);
+        }
       else if (id == boundary_id::top)
-        EXPECT_TRUE(std::abs(a[1] - 0.28) < 1e-12 && std::abs(b[1] - 0.28) < 1e-12);
+        {
+          EXPECT_TRUE(std::abs(a[1] - 0.28) < 1e-12 && std::abs(b[1] - 0.28) < 1e-12);
+        }
     }
   EXPECT_GT(on_bar, unsigned(M_PI * R / (1.5 * fine)));
 
@@ -119,7 +123,9 @@ TEST(FeMesher, RectangleLessDiskAndRemeshOfItsLoop)
   // every new boundary edge got the id of the segment it lies on
   for (std::size_t e = 0; e < again.boundary_edges.size(); ++e)
     if (again.boundary_ids[e] == boundary_id::right)
-      EXPECT_NEAR(again.points[again.boundary_edges[e][0]][0], 0.2, 1e-12);
+      {
+        EXPECT_NEAR(again.points[again.boundary_edges[e][0]][0], 0.2, 1e-12);
+      }
 }
 
 // The 3-point rule integrates quadratics exactly over the reference triangle.

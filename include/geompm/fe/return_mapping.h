@@ -4,6 +4,11 @@
 
 #include <deal.II/base/quadrature.h>
 #include <deal.II/base/symmetric_tensor.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/lac/full_matrix.h>
+#include <deal.II/lac/vector.h>
+
+#include <vector>
 
 #include <cmath>
 
@@ -29,6 +34,33 @@ namespace geompm
     E[1][1] = e[1][1];
     E[0][1] = e[0][1];
     return E;
+  }
+
+  /// Adds Gauss point q's internal force B^T sigma JxW to @p cell_force
+  /// and, with @p with_matrix, its tangent B^T D B JxW to @p cell_matrix
+  /// (plane strain; @p B is scratch space of the cell's dofs).
+  inline void add_gauss_point(const dealii::FEValues<2> &fev, const unsigned q,
+                              const dealii::SymmetricTensor<2, 3> &sigma,
+                              const dealii::SymmetricTensor<4, 3> &D, const bool with_matrix,
+                              std::vector<dealii::SymmetricTensor<2, 3>> &B,
+                              dealii::Vector<double> &cell_force,
+                              dealii::FullMatrix<double> &cell_matrix)
+  {
+    const dealii::FEValuesExtractors::Vector disp(0);
+    const unsigned                           nd  = B.size();
+    const double                             JxW = fev.JxW(q);
+    for (unsigned i = 0; i < nd; ++i)
+      B[i] = embed(fev[disp].symmetric_gradient(i, q));
+    for (unsigned i = 0; i < nd; ++i)
+      {
+        cell_force(i) += (sigma * B[i]) * JxW;
+        if (with_matrix)
+          {
+            const dealii::SymmetricTensor<2, 3> DB = D * B[i];
+            for (unsigned j = 0; j < nd; ++j)
+              cell_matrix(i, j) += (DB * B[j]) * JxW;
+          }
+      }
   }
 
   /// von Mises (sqrt J2 <= s_u) radial return of the trial stress, in
