@@ -32,6 +32,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <tuple>
 
 namespace geompm
 {
@@ -78,24 +79,8 @@ namespace geompm
   {
     // first version: one rectangular soil body and one rigid rectangle (a
     // footing) resting on its top face, driven by a velocity function
-    for (unsigned b = 0; b < scene.bodies.size(); ++b)
-      {
-        const auto &B = scene.bodies[b];
-        if (B.rigid)
-          {
-            if (footing >= 0)
-              fail("Bodies/Names", "more than one rigid body; the FE solver takes one footing");
-            footing = int(b);
-          }
-        else
-          {
-            if (soil >= 0)
-              fail("Bodies/Names", "more than one soil body");
-            soil = int(b);
-          }
-      }
-    if (soil < 0 || footing < 0)
-      fail("Bodies/Names", "expected one soil body and one rigid footing");
+    std::tie(soil, footing) = soil_and_structure(
+      scene, [this](const std::string &e, const std::string &w) { fail(e, w); });
     for (const int b : {soil, footing})
       if (scene.bodies[b].shape != "rectangle")
         fail("Bodies/" + scene.bodies[b].name + "/Shape",

@@ -76,6 +76,16 @@ namespace geompm
         throw std::runtime_error("gmsh produced no triangles");
       return m;
     }
+    /// Meshes the current model with @p size, reads it and removes the model.
+    PlanarMesh generate_and_read(const SizeFunction &size, std::vector<int> &edge_curves)
+    {
+      set_size_options(size);
+      gmsh::model::mesh::generate(2);
+      PlanarMesh m = read_mesh(edge_curves);
+      gmsh::model::mesh::removeSizeCallback();
+      gmsh::model::remove();
+      return m;
+    }
   } // namespace
 
   double triangle_quality(const std::array<double, 2> &a, const std::array<double, 2> &b,
@@ -113,12 +123,8 @@ namespace geompm
     std::vector<gmsh::vectorpair> map;
     gmsh::model::occ::cut({{2, rect}}, {{2, tool}}, out, map);
     gmsh::model::occ::synchronize();
-    set_size_options(size);
-    gmsh::model::mesh::generate(2);
     std::vector<int> curves;
-    PlanarMesh       m = read_mesh(curves);
-    gmsh::model::mesh::removeSizeCallback();
-    gmsh::model::remove();
+    PlanarMesh       m = generate_and_read(size, curves);
     // ids by position: the rectangle's faces, else the body
     const double tol = 1e-9 * std::max(r[2] - r[0], r[3] - r[1]);
     for (const auto &e : m.boundary_edges)
@@ -157,12 +163,8 @@ namespace geompm
       }
     gmsh::model::geo::addPlaneSurface(loop_tags);
     gmsh::model::geo::synchronize();
-    set_size_options(size);
-    gmsh::model::mesh::generate(2);
     std::vector<int> curves;
-    PlanarMesh       m = read_mesh(curves);
-    gmsh::model::mesh::removeSizeCallback();
-    gmsh::model::remove();
+    PlanarMesh       m = generate_and_read(size, curves);
     for (const int c : curves)
       m.boundary_ids.push_back(curve_id.at(c));
     return m;

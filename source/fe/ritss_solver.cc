@@ -36,6 +36,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <tuple>
 
 namespace geompm
 {
@@ -154,24 +155,8 @@ namespace geompm
 
   void RitssSolver::Impl::check_scene()
   {
-    for (unsigned b = 0; b < scene.bodies.size(); ++b)
-      {
-        const auto &B = scene.bodies[b];
-        if (B.rigid)
-          {
-            if (rigid >= 0)
-              fail("Bodies/Names", "more than one rigid body; the FE solver takes one structure");
-            rigid = int(b);
-          }
-        else
-          {
-            if (soil >= 0)
-              fail("Bodies/Names", "more than one soil body");
-            soil = int(b);
-          }
-      }
-    if (soil < 0 || rigid < 0)
-      fail("Bodies/Names", "expected one soil body and one rigid structure");
+    std::tie(soil, rigid) = soil_and_structure(
+      scene, [this](const std::string &e, const std::string &w) { fail(e, w); });
     const auto &S = scene.bodies[soil];
     if (S.shape != "rectangle")
       fail("Bodies/" + S.name + "/Shape", "'" + S.shape + "': the FE soil must be a rectangle");

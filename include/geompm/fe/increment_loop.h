@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <utility>
 
 namespace geompm
 {
@@ -60,6 +61,26 @@ namespace geompm
         h = std::min(dt, 2 * try_h);
       }
     return L;
+  }
+
+  /// The body indices (soil, structure) of a scene with one deformable and
+  /// one rigid body; @p fail(entry, what) reports any other scene.
+  template <class Fail>
+  std::pair<int, int> soil_and_structure(const Scene &scene, Fail &&fail)
+  {
+    int soil = -1, rigid = -1;
+    for (unsigned b = 0; b < scene.bodies.size(); ++b)
+      {
+        int &slot = scene.bodies[b].rigid ? rigid : soil;
+        if (slot >= 0)
+          fail("Bodies/Names", scene.bodies[b].rigid ?
+                                 "more than one rigid body; the FE solver takes one structure" :
+                                 "more than one soil body");
+        slot = int(b);
+      }
+    if (soil < 0 || rigid < 0)
+      fail("Bodies/Names", "expected one soil body and one rigid structure");
+    return {soil, rigid};
   }
 
   /// The summary.json keys every FE run writes.
