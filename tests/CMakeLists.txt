@@ -15,7 +15,7 @@ foreach(case bar_vibration two_disks objectivity geostatic
              block_runout strip_footing wedge pipe_nc tbar_rate tbar_softening
              stress_incompressible runout_rotated runout_physical runout_centrifuge
              stress_cfl pipe_drag stress_impact slide_impact strip_footing_fe tbar_smooth_fe
-             tbar_rough_fe)
+             tbar_rough_fe tbar_rate_fe)
   add_test(NAME verification_quick.${case}
            COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run --quick ${case}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
@@ -27,4 +27,12 @@ foreach(case bar_vibration two_disks objectivity geostatic
   set_tests_properties(verification.${case} PROPERTIES LABELS verification
                        ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 7200)
 endforeach()
+
+# Full only: its quick variant (FE, strongly softening clay at D/10) does
+# not yet run to its end (Newton diverges at w/D ~ 0.4; doc/theory.md 9.8)
+add_test(NAME verification.tbar_softening_fe
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run tbar_softening_fe
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(verification.tbar_softening_fe PROPERTIES LABELS verification
+                     ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 14400)
 

@@ -5,7 +5,7 @@ variants at h = D/10 check that each effect is there and of the right
 size, with tolerances that reflect that resolution."""
 
 from cases import Sweep, case, g
-from cases_penetration import TBAR_D, result
+from cases_penetration import TBAR_D, result, tbar_fe_details, tbar_fe_overrides
 from vlib import REPORT, between, lt
 
 RATE_FE = {"0": 9.95, "005": 12.44, "010": 14.70, "015": 16.97, "020": 19.24}
@@ -121,3 +121,76 @@ def tbar_softening(ctx):
     ctx.measure("softening_ratio_xi10", N["10"] / N["inf"],
                 between(0.2, 0.95) if ctx.quick else REPORT,
                 SOFT_FE["10"] / SOFT_FE["inf"])
+
+
+# ---------------------------------------------------------------------------
+# FE (RITSS) variants (issue 5): the same prm files with Solver = FE, P2
+# triangles of D/n at the bar (tbar_fe_overrides), the rear of the bar held
+# in contact (FE/Hold contact in the prm: full flow), rate from the maximum
+# shear strain since the last re-mesh over its time (SPEC 5). The FE table
+# of VERIFICATION.md is itself a RITSS result; the targets are 2 % (rate)
+# and 3 % (softening) of it. Quick (CI) variants: h = D/10, short runs.
+
+def fe_strength_run(ctx, prm, variant, n, law, w_over_d, window, primary=False):
+    """N_steady of an FE T-bar run at D/n to w/D = w_over_d with N averaged
+    over w/D in window; law holds the material overrides."""
+    speed = 0.5 if prm == "tbar_rate.prm" else 0.125      # D/s
+    o = tbar_fe_overrides(n, law)
+    o["FE/Increments"] = str(int(round(20 * n * w_over_d)))
+    o["Time/End time"] = g(w_over_d / speed)
+    w = "%s, %s" % (g(-window[1] * TBAR_D), g(-window[0] * TBAR_D))
+    o["Results/N_steady/Window"] = w
+    o["Results/oscillation/Window"] = w
+    r = ctx.run(prm, variant, o, primary=primary)
+    tbar_fe_details(ctx, r, "_" + variant.split("_")[0])
+    return result(r, "N_steady")
+
+
+@case("tbar_rate_fe", "FE (RITSS): T-bar in rate-dependent clay, log law mu = 0 ... 0.2, "
+      "within 2 % of the FE table")
+def tbar_rate_fe(ctx):
+    # full: D/20 (where tbar_smooth_fe meets its band within 3 %) to w/D = 1,
+    # N over [0.6, 1.0]; quick: D/10 to w/D = 0.3, N over [0.2, 0.3] (N is
+    # steady from w/D ~ 0.1 in the FE), mu = 0 and 0.2
+    n, w_end, window = (10, 0.3, (0.2, 0.3)) if ctx.quick else (20, 1.0, (0.6, 1.0))
+    ctx.resolution = ("FE RITSS, P2 triangles D/%d at the bar to D/4, 0.05 elements per "
+                      "increment, re-mesh every 10, N over w/D in [%g, %g]" % (n, *window))
+    keys = ("0", "020") if ctx.quick else tuple(RATE_FE)
+    N = {}
+    for k in keys:
+        with ctx.section("mu" + k):
+            N[k] = fe_strength_run(ctx, "tbar_rate.prm", "mu%s_D%d" % (k, n), n,
+                                   {"Materials/clay/Rate parameter mu": RATE_MU[k]},
+                                   w_end, window, primary=(k == "0"))
+            # quick: D/10 elements are ~3.5 % low on the rate-free bar
+            tol = 0.02 if not ctx.quick else (0.05 if k == "0" else None)
+            ctx.measure("N_mu" + k, N[k],
+                        between(RATE_FE[k] * (1 - tol), RATE_FE[k] * (1 + tol)) if tol else REPORT,
+                        RATE_FE[k])
+    ctx.measure("rate_gain_mu020", N["020"] / N["0"],
+                between(1.5, 2.3) if ctx.quick else REPORT, RATE_FE["020"] / RATE_FE["0"])
+
+
+@case("tbar_softening_fe", "FE (RITSS): T-bar in strain-softening clay, xi95 = inf ... 10, "
+      "within 3 % of the FE table")
+def tbar_softening_fe(ctx):
+    # full: D/20 to w/D = 3, N over [2, 3] as the MPM case; quick: D/10 to
+    # w/D = 1, N over [0.8, 1.0], xi95 = 10 only (the intact bar is
+    # tbar_rate_fe's mu = 0)
+    n, w_end, window = (10, 1.0, (0.8, 1.0)) if ctx.quick else (20, 3.0, (2.0, 3.0))
+    ctx.resolution = ("FE RITSS, P2 triangles D/%d at the bar to D/4, 0.05 elements per "
+                      "increment, re-mesh every 10, N over w/D in [%g, %g]" % (n, *window))
+    keys = ("10",) if ctx.quick else tuple(SOFT_FE)
+    N = {}
+    for k in keys:
+        with ctx.section("xi" + k):
+            N[k] = fe_strength_run(ctx, "tbar_softening.prm", "xi%s_D%d" % (k, n), n,
+                                   {"Materials/clay/Softening ductility xi95": k},
+                                   w_end, window, primary=(k == keys[0]))
+            ctx.measure("N_xi" + k, N[k],
+                        REPORT if ctx.quick else between(SOFT_FE[k] * 0.97, SOFT_FE[k] * 1.03),
+                        SOFT_FE[k])
+    # softening lowers the resistance towards (not below) remoulded flow
+    intact = N.get("inf", SOFT_FE["inf"])
+    ctx.measure("softening_ratio_xi10", N["10"] / intact,
+                between(0.2, 0.95) if ctx.quick else REPORT, SOFT_FE["10"] / SOFT_FE["inf"])

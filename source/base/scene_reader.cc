@@ -164,6 +164,15 @@ namespace geompm
                         "(increments) or the maximum shear of the strain tensor accumulated "
                         "since the remesh (tensor, as a small-strain analysis between "
                         "remeshes sees it).");
+      prm.declare_entry("Linear solver", "UMFPACK", Patterns::Selection("UMFPACK|KLU|AMG"),
+                        "Solver = FE: the linear systems of the Newton steps by deal.II's "
+                        "UMFPACK (direct, the fastest for 2D systems of some 10^4 DoFs), "
+                        "Trilinos Amesos KLU (direct) or GMRES preconditioned by Trilinos ML "
+                        "algebraic multigrid (for large systems), both through deal.II's "
+                        "Trilinos wrappers.");
+      prm.declare_entry("Krylov tolerance", "1e-10", Patterns::Double(0, 1),
+                        "Solver = FE, Linear solver = AMG: GMRES stops at this residual "
+                        "relative to the right-hand side.");
       prm.declare_entry("Hold contact", "false", Patterns::Bool(),
                         "Solver = FE (RITSS): a soil node that has touched the structure "
                         "stays in contact (full flow, as the limit analyses of a deep T-bar "
@@ -609,6 +618,8 @@ namespace geompm
       scene.fe.cell_mapping     = prm.get("State mapping") == "cell";
       scene.fe.hold_contact     = prm.get_bool("Hold contact");
       scene.fe.tensor_rate      = prm.get("Rate measure") == "tensor";
+      scene.fe.linear_solver    = prm.get("Linear solver");
+      scene.fe.krylov_tolerance = prm.get_double("Krylov tolerance");
       if (!(scene.fe.contact_penalty > 0))
         ctx.fail("FE/Contact penalty", "expected a positive multiple of G / Fine element size");
       prm.leave_subsection();

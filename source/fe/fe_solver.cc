@@ -1,6 +1,7 @@
 #include <geompm/base/scene_reader.h>
 #include <geompm/fe/fe_solver.h>
 #include <geompm/fe/increment_loop.h>
+#include <geompm/fe/linear_solver.h>
 #include <geompm/fe/return_mapping.h>
 #include <geompm/fe/ritss_solver.h>
 #include <geompm/geometry/seeding.h>
@@ -17,9 +18,9 @@
 #include <deal.II/fe/mapping_fe.h>
 #include <deal.II/grid/grid_generator.h>
 #include <deal.II/grid/tria.h>
+#include <deal.II/lac/solver_control.h>
 #include <deal.II/lac/affine_constraints.h>
 #include <deal.II/lac/dynamic_sparsity_pattern.h>
-#include <deal.II/lac/sparse_direct.h>
 #include <deal.II/lac/sparse_matrix.h>
 #include <deal.II/lac/sparsity_pattern.h>
 #include <deal.II/lac/vector.h>
@@ -57,6 +58,7 @@ namespace geompm
     Vector<double>       u, du, rhs, f_internal;
     std::vector<SymmetricTensor<2, 3>> stress, trial; // per quadrature point
     unsigned n_plastic = 0;
+    double   theta_floor = 0; ///< tangent_floor() of the current increment
 
     explicit Impl(const Scene &s)
       : scene(s)
@@ -246,7 +248,7 @@ namespace geompm
             const SymmetricTensor<2, 3> de = embed(deps[q]);
             SymmetricTensor<2, 3> s = stress[k] + K * trace(de) * unit_symmetric_tensor<3>() +
                                       2 * G * deviator(de);
-            n_plastic += von_mises_return(s, D, K, G, su);
+            n_plastic += von_mises_return(s, D, K, G, su, theta_floor);
             trial[k] = s;
             add_gauss_point(fev, q, s, D, with_matrix, B, cell_f_internal, cell_matrix);
           }
@@ -329,7 +331,7 @@ namespace geompm
     };
     write_row(0, 0, 0, 0, 0);
 
-    SparseDirectUMFPACK direct;
+    LinearSolver linear(scene.fe.linear_solver, scene.fe.krylov_tolerance);
     double   ux = 0, uy = 0;
     auto last_progress = clock::now();
     // One increment from t to t + h: Newton from the last increment's
@@ -341,6 +343,7 @@ namespace geompm
     auto increment = [&](const double t, const double h) -> unsigned {
       const auto   v  = velocity(t + 0.5 * h);
       const double dx = v[0] * h, dy = v[1] * h;
+      I.theta_floor   = tangent_floor(h, dt);
       I.du = 0;
       if (last_h > 0)
         I.du.add(h / last_h, last_du);
@@ -361,8 +364,15 @@ namespace geompm
             return 0;
           if (r <= scene.fe.newton_tolerance * std::max(I.f_internal.l2_norm(), 1e-300))
             return its + 1;
-          direct.initialize(I.matrix);
-          direct.vmult(delta, I.rhs);
+          try
+            {
+              linear.factorise(I.matrix, I.dof);
+              linear.solve(delta, I.rhs);
+            }
+          catch (const SolverControl::NoConvergence &)
+            {
+              return 0; // GMRES (Linear solver = AMG) did not converge: cut
+            }
           I.constraints.distribute(delta);
           I.du += delta;
         }

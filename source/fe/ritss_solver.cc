@@ -1,5 +1,6 @@
 #include <geompm/base/scene_reader.h>
 #include <geompm/fe/increment_loop.h>
+#include <geompm/fe/linear_solver.h>
 #include <geompm/fe/mesher.h>
 #include <geompm/fe/return_mapping.h>
 #include <geompm/fe/rigid_surface.h>
@@ -21,7 +22,7 @@
 #include <deal.II/lac/affine_constraints.h>
 #include <deal.II/lac/dynamic_sparsity_pattern.h>
 #include <deal.II/lac/full_matrix.h>
-#include <deal.II/lac/sparse_direct.h>
+#include <deal.II/lac/solver_control.h>
 #include <deal.II/lac/sparse_matrix.h>
 #include <deal.II/lac/sparsity_pattern.h>
 #include <deal.II/lac/vector.h>
@@ -80,6 +81,9 @@ namespace geompm
     std::array<double, 4> soil_box{};
     std::array<BoundaryType, 4> face_type{}; // left, right, bottom, top of the soil
     double             fine = 0, coarse = 0, penalty = 0;
+    /// floor on the plastic tangent's theta (von_mises_return): 0 (the
+    /// consistent tangent) unless the increment has been cut
+    double tangent_floor = 0;
 
     Triangulation<2>          tria;
     FESystem<2>               fe{FE_SimplexP<2>(2), 2};
@@ -509,7 +513,7 @@ namespace geompm
             sigma += K * trace(de) * unit_symmetric_tensor<3>() + 2 * G * deviator(de);
             const double q_trial = deviator(sigma).norm() / std::sqrt(2.);
             SymmetricTensor<4, 3> D;
-            const bool            plastic = von_mises_return(sigma, D, K, G, su);
+            const bool plastic = von_mises_return(sigma, D, K, G, su, tangent_floor);
             n_plastic += plastic;
             st[s_xx] = sigma[0][0];
             st[s_yy] = sigma[1][1];
@@ -999,7 +1003,7 @@ namespace geompm
     };
     write_row(0, 0, 0, 0, 0);
 
-    SparseDirectUMFPACK direct;
+    LinearSolver linear(scene.fe.linear_solver, scene.fe.krylov_tolerance);
     std::array<double, 2> ux{{0, 0}};
     unsigned    n_remesh      = 0;
     double      worst_quality = 1, worst_mapping = 0;
@@ -1015,6 +1019,7 @@ namespace geompm
     auto increment = [&](const double t, const double h) -> unsigned {
       const auto                  v   = velocity(t + 0.5 * h);
       const std::array<double, 2> inc = {{v[0] * h, v[1] * h}};
+      I.tangent_floor = tangent_floor(h, dt);
       I.surface.set_displacement({{ux[0] + inc[0], ux[1] + inc[1]}});
       I.du = 0;
       if (last_h > 0 && last_du.size() == I.du.size())
@@ -1082,12 +1087,19 @@ namespace geompm
           r_prev = r;
           lambda = 1;
           const auto s0 = clock::now();
-          if (refactor)
+          try
             {
-              direct.initialize(I.matrix);
-              ++factorisations;
+              if (refactor)
+                {
+                  linear.factorise(I.matrix, I.dof);
+                  ++factorisations;
+                }
+              linear.solve(delta, I.rhs);
             }
-          direct.vmult(delta, I.rhs);
+          catch (const SolverControl::NoConvergence &)
+            {
+              return 0; // GMRES (Linear solver = AMG) did not converge: cut
+            }
           solve_seconds += std::chrono::duration<double>(clock::now() - s0).count();
           I.constraints.distribute(delta);
           I.du += delta;
@@ -1157,6 +1169,7 @@ namespace geompm
       .add("assembly_seconds", assemble_seconds)
       .add("solver_seconds", solve_seconds)
       .add("factorisations", factorisations)
+      .add("krylov_iterations", linear.krylov_iterations())
       .add("remesh_seconds", remesh_seconds)
       .add("worst_quality", worst_quality)
       .add("worst_mapping_reaction_change", worst_mapping)

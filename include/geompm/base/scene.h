@@ -195,6 +195,11 @@ namespace geompm
     /// accumulated strain tensor (true) or the sum of the increments'
     /// maximum shear strains (false)
     bool     tensor_rate = false;
+    /// linear systems of the Newton steps: "UMFPACK" (deal.II's direct
+    /// solver), "KLU" (Trilinos Amesos through deal.II's wrappers) or "AMG"
+    /// (Trilinos ML preconditioned GMRES, for large systems)
+    std::string linear_solver = "UMFPACK";
+    double      krylov_tolerance = 1e-10; ///< AMG: GMRES residual / |rhs|
   };
 
   struct GeostaticSpec

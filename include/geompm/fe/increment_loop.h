@@ -20,6 +20,16 @@ namespace geompm
     std::string status = "completed", message;
   };
 
+  /// The floor on theta in the plastic tangent (von_mises_return) for an
+  /// increment of size h out of dt: 0 (the consistent tangent) for a full
+  /// increment, 0.1 for one that has been cut, i.e. where Newton diverged
+  /// with the consistent tangent (near collapse or in a strongly softened
+  /// band theta -> 0 leaves almost no deviatoric stiffness).
+  inline double tangent_floor(const double h, const double dt)
+  {
+    return h < dt * (1 - 1e-9) ? 0.1 : 0.;
+  }
+
   /// Increments of size dt over [0, t_end]. solve(t, h) tries the
   /// increment from t to t + h and returns its Newton iterations (0: not
   /// converged); a failed increment is halved (near collapse a perfectly
@@ -99,7 +109,8 @@ namespace geompm
       .add("increment_cuts", L.cuts)
       .add("cells", cells)
       .add("dofs", dofs)
-      .add("newton_iterations", L.iterations);
+      .add("newton_iterations", L.iterations)
+      .add("linear_solver", scene.fe.linear_solver);
     return j;
   }
 } // namespace geompm

@@ -67,10 +67,12 @@ namespace geompm
   /// place, and its consistent tangent (de Souza Neto, Peric & Owen 2008,
   /// box 7.3 with H = 0): D = K 1x1 + 2G theta (I_dev - N x N) with
   /// theta = s_u / sqrt(J2_trial) and N the unit trial deviator; the
-  /// elastic D = K 1x1 + 2G I_dev below yield. Returns true when plastic.
+  /// elastic D = K 1x1 + 2G I_dev below yield; @p theta_floor > 0 bounds
+  /// theta in the tangent from below. Returns true when plastic.
   inline bool von_mises_return(dealii::SymmetricTensor<2, 3> &stress,
                                dealii::SymmetricTensor<4, 3> &tangent, const double K,
-                               const double G, const double su)
+                               const double G, const double su,
+                               const double theta_floor = 0)
   {
     using namespace dealii;
     static const SymmetricTensor<2, 3> I     = unit_symmetric_tensor<3>();
@@ -87,7 +89,13 @@ namespace geompm
     const double theta = su / q;
     stress             = trace(stress) / 3. * I + theta * s;
     const auto N       = s / norm;
-    tangent            = K * IxI + 2 * G * theta * (I_dev - outer_product(N, N));
+    // far beyond the surface (a Newton iterate that overshoots, or a
+    // strength that dropped by softening) theta -> 0 leaves the deviatoric
+    // stiffness near zero and the next Newton step huge; a floor on theta
+    // in the tangent only (not in the stress) keeps the converged solution
+    // and lets Newton recover, at the cost of its quadratic convergence
+    const double theta_tangent = std::max(theta, theta_floor);
+    tangent = K * IxI + 2 * G * theta_tangent * (I_dev - outer_product(N, N));
     return true;
   }
 } // namespace geompm
