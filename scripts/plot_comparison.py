@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """comparison.png of a `Solver = both` run: the normalised reaction of each
-rigid body against its displacement, MPM and FE side by side.
+rigid body against its displacement, MPM and FE side by side, with the
+reference band of each named result that has one (Results/<name>/Reference)
+over its window.
 Usage: scripts/plot_comparison.py OUTPUT_DIR"""
 import csv
 import json
@@ -25,6 +27,19 @@ title = os.path.basename(os.path.abspath(d))
 try:
     with open(os.path.join(d, "summary.json")) as f:
         s = json.load(f)
+    for name, v in s.get("results", {}).items():
+        if not isinstance(v, dict) or v.get("reference_low") is None:
+            continue
+        if v.get("column") not in cols[1::3] and v.get("column") + "_FE" not in cols:
+            continue
+        lo = v["reference_low"] / v.get("scale", 1)
+        hi = v["reference_high"] / v.get("scale", 1)
+        x0, x1 = sorted((abs(v["window_from"]), abs(v["window_to"])))
+        if v.get("window_column", "") == "" or x0 == x1:
+            x0, x1 = ax.get_xlim()
+        ax.fill_between([x0, x1], [lo, lo], [max(hi, lo * 1.002)] * 2, color="0.6", alpha=0.4,
+                        label="%s reference %s" % (name, "%.3g" % lo if lo == hi
+                                                   else "%.3g-%.3g" % (lo, hi)))
     title = s.get("scene", title) + ": " + ", ".join(
         "%s MPM %.3f / FE %.3f (%+.1f %%)" % (k, v["MPM"], v["FE"], 100 * v["relative_difference"])
         for k, v in s.get("results", {}).items() if isinstance(v, dict))

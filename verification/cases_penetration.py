@@ -4,6 +4,9 @@ penalty, incompressible, points per cell). All run prm/tbar_smooth.prm with
 with tolerances that reflect that resolution (the reference MPM is ~7 %
 high at D/10)."""
 
+import json
+import os
+
 from cases import Sweep, case, g
 from vlib import REPORT, between, lt
 
@@ -348,10 +351,11 @@ def wedge_overrides(n_scale, extra=None):
     return o
 
 
-def wedge_N(run):
-    """(mean N over the window, std/mean) from the series."""
+def wedge_N(run, z0=0.0):
+    """(mean N over the window, std/mean) from the series; z0 the apex's
+    initial depth (the FE starts wished in place)."""
     s = run.series()
-    z = [-float(v) for v in s["wedge_disp_y"]]
+    z = [z0 - float(v) for v in s["wedge_disp_y"]]
     V = [float(v) for v in s["wedge_Ny"]]   # V / s_u of the half model
     N = [V[i] / (z[i] * WEDGE_TAN) for i in range(len(z))
          if WEDGE_WINDOW[0] <= z[i] <= WEDGE_WINDOW[1]]
@@ -426,6 +430,87 @@ def pipe_nc(ctx):
                 ctx.measure("%s_%s" % (name, key), values[(key, name)], REPORT)
     # physics that must hold whatever the reference: a rougher interface
     # does not lower the resistance, and N grows with depth in NC clay
+    ctx.measure("rough_over_smooth_w050",
+                values[("tau09", "N_w050")] / values[("smooth", "N_w050")], between(1.0, 1.6))
+    ctx.measure("N_growth_smooth",
+                values[("smooth", "N_w050")] / values[("smooth", "N_w025")], between(1.0, 2.0))
+
+
+# ---------------------------------------------------------------------------
+# FE side by side (issue 5): wedge_fe and pipe_nc_fe run the same prm files
+# with Solver = FE and report the MPM case's full result (from its result
+# file, when it has been run) next to each FE value.
+
+def mpm_counterpart(ctx, mpm_case, key, fe_value):
+    """Records the MPM value of key from verification/results/<mpm_case>.json
+    and the FE-MPM difference (report only)."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", mpm_case + ".json")
+    try:
+        with open(path) as f:
+            mpm = json.load(f)["measured"][key]
+    except (OSError, KeyError, ValueError):
+        return
+    ctx.detail("MPM_" + key, mpm)
+    ctx.detail("MPM_over_FE_" + key, mpm / fe_value)
+
+
+# The wedge in the FE starts wished in place with its apex z0 = 2 fine
+# elements deep (a node at the apex on the flat surface does not converge)
+# and is 0.08 m tall (at z = 0.03 the heave lip reaches the top corner of
+# the MPM's 0.04 m wedge); N is averaged over z in [0.015, 0.03] as in the
+# MPM case, where the flow is self-similar.
+
+@case("wedge_fe", "FE (RITSS): 60-degree wedge (smooth and alpha = 0.3), side by side "
+      "with the MPM case")
+def wedge_fe(ctx):
+    fine = 2.5e-3 if ctx.quick else 1.25e-3
+    z0 = 2 * 1.25e-3
+    ctx.resolution = ("FE RITSS, P2 triangles %g m at the wedge to 0.01 m, the wedge 0.05 "
+                      "elements per increment, wished in place at z = %g m" % (fine, z0))
+    N = {}
+    for key, extra in (("smooth", {}),
+                       ("a03", {"Contact/faces/Tangential": "maximum shear",
+                                "Contact/faces/Adhesion factor": "0.3"})):
+        with ctx.section(key):
+            o = {"Solver": "FE", "Grid/Number of cells": "100, 130",
+                 "Bodies/wedge/Wedge": "0, %s, 60, 0.08" % g(0.08 - z0),
+                 "Time/End time": g((0.03 - z0) / 0.01),
+                 "FE/Fine element size": g(fine), "FE/Coarse element size": "0.01",
+                 "FE/Increments": str(int(round((0.03 - z0) / (0.05 * fine)))),
+                 "FE/Maximum Newton iterations": "40"}
+            o.update(extra)
+            r = ctx.run("wedge.prm", "%s_fine%g" % (key, fine * 1e3), o, primary=(key == "smooth"))
+            N[key], osc = wedge_N(r, z0)
+            ctx.measure("N_steady_" + key, N[key], REPORT)
+            ctx.measure("oscillation_" + key, osc, REPORT)
+            tbar_fe_details(ctx, r, "_" + key)
+            mpm_counterpart(ctx, "wedge", "N_steady_" + key, N[key])
+    ctx.measure("rough_over_smooth", N["a03"] / N["smooth"], between(1.0, 1.5))
+
+
+@case("pipe_nc_fe", "FE (RITSS): on-bottom pipe into NC clay (smooth, Coulomb 0.3, "
+      "tau_max 0.9 kPa), side by side with the MPM case")
+def pipe_nc_fe(ctx):
+    n = 20 if ctx.quick else 40   # D/10 elements do not converge past w/D ~ 0.2
+    ctx.resolution = ("FE RITSS, P2 triangles D/%d at the pipe to D/2, the pipe 0.05 elements "
+                      "per increment, re-mesh every 10" % n)
+    values = {}
+    for key, extra in (("smooth", {}),
+                       ("mu03", {"Contact/seabed/Tangential": "Coulomb",
+                                 "Contact/seabed/Friction coefficient": "0.3"}),
+                       ("tau09", {"Contact/seabed/Tangential": "maximum shear",
+                                  "Contact/seabed/Maximum shear stress": "900"})):
+        with ctx.section(key):
+            o = {"Solver": "FE", "FE/Fine element size": g(PIPE_D / n),
+                 "FE/Coarse element size": g(PIPE_D / 2), "FE/Increments": str(10 * n),
+                 "FE/Maximum Newton iterations": "40"}
+            o.update(extra)
+            r = ctx.run("pipe_nc.prm", "%s_D%d" % (key, n), o, primary=(key == "smooth"))
+            for wd, name in ((0.25, "N_w025"), (0.5, "N_w050")):
+                values[(key, name)] = pipe_N_at(r, wd)
+                ctx.measure("%s_%s" % (name, key), values[(key, name)], REPORT)
+                mpm_counterpart(ctx, "pipe_nc", "%s_%s" % (name, key), values[(key, name)])
+            tbar_fe_details(ctx, r, "_" + key)
     ctx.measure("rough_over_smooth_w050",
                 values[("tau09", "N_w050")] / values[("smooth", "N_w050")], between(1.0, 1.6))
     ctx.measure("N_growth_smooth",

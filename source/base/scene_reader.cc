@@ -418,6 +418,10 @@ namespace geompm
       prm.declare_entry("Window", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
                         "From, to: rows whose window column value lies between them.");
       prm.declare_entry("Scale", "1", Patterns::Double(), "Multiply the column by this.");
+      prm.declare_entry("Reference", "", Patterns::List(Patterns::Double(), 0, 2),
+                        "The published value (one number) or band (low, high) of this "
+                        "result; Solver = both reports each solver's distance from it and "
+                        "draws it on comparison.png (empty = none).");
       prm.leave_subsection();
     }
 
@@ -1143,6 +1147,11 @@ namespace geompm
           r.window_from   = std::min(w[0], w[1]);
           r.window_to     = std::max(w[0], w[1]);
           r.scale         = prm.get_double("Scale");
+          if (const auto ref = doubles(prm.get("Reference")); !ref.empty())
+            {
+              r.reference_low  = std::min(ref.front(), ref.back());
+              r.reference_high = std::max(ref.front(), ref.back());
+            }
           if (r.column.empty())
             ctx.fail("Results/" + name + "/Column", "expected a series.csv column name");
           scene.results.push_back(r);

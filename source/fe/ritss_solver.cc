@@ -571,6 +571,7 @@ namespace geompm
         const double kw = penalty * n.weight;
         double       f[2] = {-kw * g * nrm[0], -kw * g * nrm[1]};
         double       Kt = 0, tx = -nrm[1], ty = nrm[0];
+        double       Ktn = 0; // Coulomb: d tau / d gap (tau = mu p tanh, p = -penalty g)
         if (contact.law != TangentialLaw::smooth)
           {
             const double slip = (du(n.dx) - rigid_increment[0]) * tx + (du(n.dy) - rigid_increment[1]) * ty;
@@ -596,6 +597,8 @@ namespace geompm
             const double th = std::tanh(slip / s_reg);
             n.tau_trial     = limit * th;
             Kt              = limit / s_reg * (1 - th * th);
+            if (contact.law == TangentialLaw::coulomb && g < 0)
+              Ktn = -contact.friction_coefficient * penalty * th;
             f[0] -= n.weight * n.tau_trial * tx;
             f[1] -= n.weight * n.tau_trial * ty;
           }
@@ -611,7 +614,8 @@ namespace geompm
             for (unsigned a = 0; a < 2; ++a)
               for (unsigned b = 0; b < 2; ++b)
                 if (!constraints.is_constrained(d[a]) && !constraints.is_constrained(d[b]))
-                  matrix.add(d[a], d[b], kw * nrm[a] * nrm[b] + n.weight * Kt * t[a] * t[b]);
+                  matrix.add(d[a], d[b], kw * nrm[a] * nrm[b] + n.weight * Kt * t[a] * t[b] +
+                                           n.weight * Ktn * t[a] * nrm[b]);
           }
       }
     return rhs.l2_norm();

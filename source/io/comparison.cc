@@ -130,6 +130,24 @@ namespace geompm
         const double vf = named_result(spec, b.columns, b.rows);
         JsonObject   o;
         o.add("MPM", vm).add("FE", vf).add("relative_difference", (vm - vf) / vf);
+        if (std::isfinite(spec.reference_low))
+          {
+            // relative distance from the reference band (0 inside it)
+            auto off = [&spec](const double v) {
+              return v < spec.reference_low  ? (v - spec.reference_low) / spec.reference_low :
+                     v > spec.reference_high ? (v - spec.reference_high) / spec.reference_high :
+                                               0.;
+            };
+            o.add("reference_low", spec.reference_low)
+              .add("reference_high", spec.reference_high)
+              .add("MPM_off_reference", off(vm))
+              .add("FE_off_reference", off(vf))
+              .add("window_column", spec.window_column)
+              .add("window_from", spec.window_from)
+              .add("window_to", spec.window_to)
+              .add("scale", spec.scale)
+              .add("column", spec.column);
+          }
         r.add(spec.name, o);
       }
     JsonObject j;

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <limits>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -266,6 +267,9 @@ namespace geompm
     std::string window_column;      ///< empty: all rows
     double      window_from = 0, window_to = 0;
     double      scale = 1;          ///< multiply the column by this first
+    /// the published value or band [low, high] of this result (low = high
+    /// for one value; both NaN: none), drawn by Solver = both
+    double      reference_low = std::nan(""), reference_high = std::nan("");
   };
 
   struct OutputSpec
