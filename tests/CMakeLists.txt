@@ -15,7 +15,7 @@ foreach(case bar_vibration two_disks objectivity geostatic
              block_runout strip_footing wedge pipe_nc tbar_rate tbar_softening
              stress_incompressible runout_rotated runout_physical runout_centrifuge
              stress_cfl pipe_drag stress_impact slide_impact strip_footing_fe tbar_smooth_fe
-             tbar_rough_fe tbar_rate_fe)
+             tbar_rough_fe tbar_rate_fe wedge_fe pipe_nc_fe)
   add_test(NAME verification_quick.${case}
            COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run --quick ${case}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

@@ -491,15 +491,19 @@ def wedge_fe(ctx):
 @case("pipe_nc_fe", "FE (RITSS): on-bottom pipe into NC clay (smooth, Coulomb 0.3, "
       "tau_max 0.9 kPa), side by side with the MPM case")
 def pipe_nc_fe(ctx):
-    n = 20 if ctx.quick else 40   # D/10 elements do not converge past w/D ~ 0.2
+    # D/20 elements: at D/10 Newton fails from w/D ~ 0.2, at D/40 in the
+    # first increment after a re-mesh (smooth at w/D 0.44, Coulomb at 0.13;
+    # doc/theory.md 9.8). Quick: the smooth and tau_max interfaces only.
+    n = 20
     ctx.resolution = ("FE RITSS, P2 triangles D/%d at the pipe to D/2, the pipe 0.05 elements "
                       "per increment, re-mesh every 10" % n)
     values = {}
-    for key, extra in (("smooth", {}),
-                       ("mu03", {"Contact/seabed/Tangential": "Coulomb",
-                                 "Contact/seabed/Friction coefficient": "0.3"}),
-                       ("tau09", {"Contact/seabed/Tangential": "maximum shear",
-                                  "Contact/seabed/Maximum shear stress": "900"})):
+    laws = (("smooth", {}),
+            ("mu03", {"Contact/seabed/Tangential": "Coulomb",
+                      "Contact/seabed/Friction coefficient": "0.3"}),
+            ("tau09", {"Contact/seabed/Tangential": "maximum shear",
+                       "Contact/seabed/Maximum shear stress": "900"}))
+    for key, extra in (laws[0], laws[2]) if ctx.quick else laws:
         with ctx.section(key):
             o = {"Solver": "FE", "FE/Fine element size": g(PIPE_D / n),
                  "FE/Coarse element size": g(PIPE_D / 2), "FE/Increments": str(10 * n),
