@@ -443,15 +443,20 @@ def pipe_nc(ctx):
 
 def mpm_counterpart(ctx, mpm_case, key, fe_value):
     """Records the MPM value of key from verification/results/<mpm_case>.json
-    and the FE-MPM difference (report only)."""
-    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", mpm_case + ".json")
-    try:
-        with open(path) as f:
-            mpm = json.load(f)["measured"][key]
-    except (OSError, KeyError, ValueError):
+    (the quick variant's file when the full case has not been run) and the
+    ratio MPM/FE (details, report only)."""
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+    for name in (mpm_case, mpm_case + "_quick"):
+        try:
+            with open(os.path.join(here, name + ".json")) as f:
+                r = json.load(f)
+            mpm = r["measured"][key]
+        except (OSError, KeyError, ValueError):
+            continue
+        ctx.detail("MPM_" + key, mpm)
+        ctx.detail("MPM_" + key + "_from", "%s (%s)" % (name, r.get("resolution", "")))
+        ctx.detail("MPM_over_FE_" + key, mpm / fe_value)
         return
-    ctx.detail("MPM_" + key, mpm)
-    ctx.detail("MPM_over_FE_" + key, mpm / fe_value)
 
 
 # The wedge in the FE starts wished in place with its apex z0 = 2 fine

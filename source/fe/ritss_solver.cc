@@ -559,11 +559,9 @@ namespace geompm
         // of the next step is the nodes that penetrate now. Converged only
         // when the set no longer changes (contact_changes == 0).
         // (no separation: a node once in contact stays in the set)
-        // Once frozen the set may only lose nodes that open (g > 0): a
-        // frozen node that separates would otherwise pull on the soil.
         const bool in_set = n.active_trial;
-        const bool held   = contact.no_separation && (n.active || in_set);
-        const bool next   = update_set ? g < 0 || held : in_set && (g < 0 || held);
+        const bool next =
+          update_set ? g < 0 || (contact.no_separation && (n.active || in_set)) : in_set;
         if (next != n.active_trial)
           ++contact_changes;
         n.active_trial = next;
