@@ -496,10 +496,9 @@ def wedge_fe(ctx):
 @case("pipe_nc_fe", "FE (RITSS): on-bottom pipe into NC clay (smooth, Coulomb 0.3, "
       "tau_max 0.9 kPa), side by side with the MPM case")
 def pipe_nc_fe(ctx):
-    # D/20 elements: at D/10 Newton fails from w/D ~ 0.2, at D/40 in the
-    # first increment after a re-mesh (smooth at w/D 0.44, Coulomb at 0.13;
-    # doc/theory.md 9.8). Quick: the smooth and tau_max interfaces only.
-    n = 20
+    # full: D/40 elements (h of VERIFICATION.md); quick: D/20, the smooth
+    # and tau_max interfaces (at D/10 Newton fails from w/D ~ 0.2)
+    n = 20 if ctx.quick else 40
     ctx.resolution = ("FE RITSS, P2 triangles D/%d at the pipe to D/2, the pipe 0.05 elements "
                       "per increment, re-mesh every 10" % n)
     values = {}

@@ -592,8 +592,13 @@ namespace geompm
             // this increment, so a node that slides reaches the limit and
             // the Newton tangent stays smooth (a stick-slip return with
             // history made the active set of slipping nodes oscillate)
+            // (at least 0.005 fine element sizes, the value of a full
+            // increment of 0.05 elements: a cut increment right after a
+            // re-mesh must absorb the mapping's out-of-balance, whose
+            // normal corrections would otherwise saturate the tanh and
+            // flip the traction between Newton steps)
             const double s_reg =
-              std::max(0.1 * std::hypot(rigid_increment[0], rigid_increment[1]), 1e-6 * fine);
+              std::max(0.1 * std::hypot(rigid_increment[0], rigid_increment[1]), 0.005 * fine);
             const double th = std::tanh(slip / s_reg);
             n.tau_trial     = limit * th;
             Kt              = limit / s_reg * (1 - th * th);
@@ -895,10 +900,14 @@ namespace geompm
     // the contact's active set: the nodes that touch (or penetrate)
     du = 0;
     start_increment();
+    // (a held contact takes the nodes within 1 % of an element of the
+    // surface; a tension-free one only the penetrating nodes: a node just
+    // off the surface in the set would pull the soil with -k w g)
+    const double touch = contact.no_separation ? 0.01 * fine : 0.;
     for (auto &n : contact_nodes)
       {
         double nrm[2];
-        n.active       = surface.gap(n.X[0], n.X[1], nrm) - n.sag < 0.01 * fine;
+        n.active       = surface.gap(n.X[0], n.X[1], nrm) - n.sag < touch;
         n.active_trial = n.active;
       }
     commit(); // zero increment: cell strengths of the mapped state
