@@ -134,7 +134,8 @@ namespace geompm
           {
             // relative distance from the reference band (0 inside it)
             auto off = [&spec](const double v) {
-              return v < spec.reference_low  ? (v - spec.reference_low) / spec.reference_low :
+              return !std::isfinite(v)        ? std::nan("") :
+                     v < spec.reference_low  ? (v - spec.reference_low) / spec.reference_low :
                      v > spec.reference_high ? (v - spec.reference_high) / spec.reference_high :
                                                0.;
             };
