@@ -37,13 +37,16 @@ def tbar_sweep_resolutions(quick):
     return [("D/%d" % n, TBAR_D / n, {"n": n}) for n in ((10, 20) if quick else (10, 20, 40))]
 
 
+def band_error(N, band=N_LA):
+    """Relative distance of N from the band (0 inside it)."""
+    lo, hi = band
+    return 0.0 if lo <= N <= hi else min(abs(N - lo), abs(N - hi)) / lo
+
+
 def tbar_sweep_error(ctx, label, prm):
     n = prm["n"]
     r = ctx.run("tbar_smooth.prm", "sweep_D%d" % n, tbar_overrides(n))
-    N = result(r, "N_steady")
-    lo, hi = N_LA
-    err = 0.0 if lo <= N <= hi else min(abs(N - lo), abs(N - hi)) / lo
-    return err, r
+    return band_error(result(r, "N_steady")), r
 
 
 @case("tbar_smooth", "smooth T-bar, N against the limit-analysis band 9.14-9.20",
@@ -284,20 +287,14 @@ def tbar_fe_details(ctx, r, suffix=""):
     ctx.detail("wall_seconds" + suffix, r.wall_seconds)
 
 
-def tbar_fe_resolutions(quick):
-    return [("D/%d at the bar" % n, TBAR_D / n, {"n": n}) for n in ((10, 20) if quick else (10, 20, 40))]
-
-
 def tbar_fe_sweep_error(ctx, label, prm):
     n = prm["n"]
     r = ctx.run("tbar_smooth.prm", "sweep_D%d" % n, tbar_fe_overrides(n))
-    N = result(r, "N_steady")
-    lo, hi = N_LA
-    return (0.0 if lo <= N <= hi else min(abs(N - lo), abs(N - hi)) / lo), r
+    return band_error(result(r, "N_steady")), r
 
 
 @case("tbar_smooth_fe", "FE (RITSS): smooth T-bar, N against the limit-analysis band "
-      "9.14-9.20 within 1 %", sweep=Sweep(tbar_fe_resolutions, tbar_fe_sweep_error, "N_band_error"))
+      "9.14-9.20 within 1 %", sweep=Sweep(tbar_sweep_resolutions, tbar_fe_sweep_error, "N_band_error"))
 def tbar_smooth_fe(ctx):
     n, tol = (20, 0.03) if ctx.quick else (40, 0.01)
     ctx.resolution = ("FE RITSS, P2 triangles D/%d at the bar to D/4, %d increments to "

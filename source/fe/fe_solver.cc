@@ -197,18 +197,7 @@ namespace geompm
       fixed[i] = true;
     for (const auto i : footing_x)
       fixed[i] = true;
-    for (types::global_dof_index i = 0; i < dof.n_dofs(); ++i)
-      if (fixed[i])
-        {
-          fixed_dofs.push_back(i);
-          constraints.add_line(i);
-        }
-    constraints.close();
-
-    DynamicSparsityPattern dsp(dof.n_dofs());
-    DoFTools::make_sparsity_pattern(dof, dsp, constraints, false);
-    pattern.copy_from(dsp);
-    matrix.reinit(pattern);
+    make_linear_system(dof, fixed, fixed_dofs, constraints, pattern, matrix);
     u.reinit(dof.n_dofs());
     du.reinit(dof.n_dofs());
     rhs.reinit(dof.n_dofs());

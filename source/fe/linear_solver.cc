@@ -3,6 +3,7 @@
 #include <deal.II/base/index_set.h>
 #include <deal.II/dofs/dof_tools.h>
 #include <deal.II/fe/component_mask.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
 #include <deal.II/lac/solver_control.h>
 #include <deal.II/lac/sparse_direct.h>
 #include <deal.II/lac/trilinos_precondition.h>
@@ -66,6 +67,26 @@ namespace geompm
     };
     std::unique_ptr<Trilinos> trilinos;
   };
+
+  void make_linear_system(const DoFHandler<2> &dof, const std::vector<bool> &fixed,
+                          std::vector<types::global_dof_index> &fixed_dofs,
+                          AffineConstraints<double> &constraints, SparsityPattern &pattern,
+                          SparseMatrix<double> &matrix)
+  {
+    constraints.clear();
+    fixed_dofs.clear();
+    for (types::global_dof_index i = 0; i < dof.n_dofs(); ++i)
+      if (fixed[i])
+        {
+          fixed_dofs.push_back(i);
+          constraints.add_line(i);
+        }
+    constraints.close();
+    DynamicSparsityPattern dsp(dof.n_dofs());
+    DoFTools::make_sparsity_pattern(dof, dsp, constraints, false);
+    pattern.copy_from(dsp);
+    matrix.reinit(pattern);
+  }
 
   LinearSolver::LinearSolver(const std::string &kind, const double krylov_tolerance)
     : impl(std::make_unique<Impl>())

@@ -243,8 +243,6 @@ namespace geompm
   void RitssSolver::Impl::setup_dofs()
   {
     dof.distribute_dofs(fe);
-    constraints.clear();
-    fixed_dofs.clear();
     std::vector<bool> fixed(dof.n_dofs(), false);
     std::vector<types::global_dof_index> face_dofs(fe.n_dofs_per_face());
     std::map<types::global_dof_index, unsigned> node_of; // x dof -> contact node
@@ -292,18 +290,7 @@ namespace geompm
                 }
             }
         }
-    for (types::global_dof_index i = 0; i < dof.n_dofs(); ++i)
-      if (fixed[i])
-        {
-          fixed_dofs.push_back(i);
-          constraints.add_line(i);
-        }
-    constraints.close();
-
-    DynamicSparsityPattern dsp(dof.n_dofs());
-    DoFTools::make_sparsity_pattern(dof, dsp, constraints, false);
-    pattern.copy_from(dsp);
-    matrix.reinit(pattern);
+    make_linear_system(dof, fixed, fixed_dofs, constraints, pattern, matrix);
     du.reinit(dof.n_dofs());
     rhs.reinit(dof.n_dofs());
     f_internal.reinit(dof.n_dofs());

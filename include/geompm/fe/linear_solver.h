@@ -4,14 +4,25 @@
 // deal.II's wrappers. Include it only from FE code (deal.II types).
 
 #include <deal.II/dofs/dof_handler.h>
+#include <deal.II/lac/affine_constraints.h>
 #include <deal.II/lac/sparse_matrix.h>
 #include <deal.II/lac/vector.h>
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace geompm
 {
+  /// The Newton system of a mesh: homogeneous constraints on the dofs
+  /// marked in @p fixed (listed in @p fixed_dofs), and the matrix on the
+  /// sparsity of @p dof without the constrained couplings.
+  void make_linear_system(const dealii::DoFHandler<2> &dof, const std::vector<bool> &fixed,
+                          std::vector<dealii::types::global_dof_index> &fixed_dofs,
+                          dealii::AffineConstraints<double> &           constraints,
+                          dealii::SparsityPattern &                     pattern,
+                          dealii::SparseMatrix<double> &                matrix);
+
   class LinearSolver
   {
   public:
