@@ -83,7 +83,7 @@ namespace geompm
     double             fine = 0, coarse = 0, penalty = 0;
     /// floor on the plastic tangent's theta (von_mises_return): 0 (the
     /// consistent tangent) unless the increment has been cut
-    double tangent_floor = 0;
+    double theta_floor = 0;
 
     Triangulation<2>          tria;
     FESystem<2>               fe{FE_SimplexP<2>(2), 2};
@@ -500,7 +500,7 @@ namespace geompm
             sigma += K * trace(de) * unit_symmetric_tensor<3>() + 2 * G * deviator(de);
             const double q_trial = deviator(sigma).norm() / std::sqrt(2.);
             SymmetricTensor<4, 3> D;
-            const bool plastic = von_mises_return(sigma, D, K, G, su, tangent_floor);
+            const bool plastic = von_mises_return(sigma, D, K, G, su, theta_floor);
             n_plastic += plastic;
             st[s_xx] = sigma[0][0];
             st[s_yy] = sigma[1][1];
@@ -1019,7 +1019,7 @@ namespace geompm
     auto increment = [&](const double t, const double h) -> unsigned {
       const auto                  v   = velocity(t + 0.5 * h);
       const std::array<double, 2> inc = {{v[0] * h, v[1] * h}};
-      I.tangent_floor = tangent_floor(h, dt);
+      I.theta_floor = tangent_floor(h, dt);
       I.surface.set_displacement({{ux[0] + inc[0], ux[1] + inc[1]}});
       I.du = 0;
       if (last_h > 0 && last_du.size() == I.du.size())
