@@ -146,6 +146,11 @@ def fe_strength_run(ctx, prm, variant, n, law, w_over_d, window, primary=False):
     return result(r, "N_steady")
 
 
+def fe_strength_resolution(n, window):
+    return ("FE RITSS, P2 triangles D/%d at the bar to D/4, 0.05 elements per increment, "
+            "re-mesh every 10, N over w/D in [%g, %g]" % (n, *window))
+
+
 @case("tbar_rate_fe", "FE (RITSS): T-bar in rate-dependent clay, log law mu = 0 ... 0.2, "
       "within 2 % of the FE table")
 def tbar_rate_fe(ctx):
@@ -153,8 +158,7 @@ def tbar_rate_fe(ctx):
     # N over [0.6, 1.0]; quick: D/10 to w/D = 0.3, N over [0.2, 0.3] (N is
     # steady from w/D ~ 0.1 in the FE), mu = 0 and 0.2
     n, w_end, window = (10, 0.3, (0.2, 0.3)) if ctx.quick else (20, 1.0, (0.6, 1.0))
-    ctx.resolution = ("FE RITSS, P2 triangles D/%d at the bar to D/4, 0.05 elements per "
-                      "increment, re-mesh every 10, N over w/D in [%g, %g]" % (n, *window))
+    ctx.resolution = fe_strength_resolution(n, window)
     keys = ("0", "020") if ctx.quick else tuple(RATE_FE)
     N = {}
     for k in keys:
@@ -178,8 +182,7 @@ def tbar_softening_fe(ctx):
     # w/D = 1, N over [0.8, 1.0], xi95 = 10 only (the intact bar is
     # tbar_rate_fe's mu = 0)
     n, w_end, window = (10, 1.0, (0.8, 1.0)) if ctx.quick else (20, 3.0, (2.0, 3.0))
-    ctx.resolution = ("FE RITSS, P2 triangles D/%d at the bar to D/4, 0.05 elements per "
-                      "increment, re-mesh every 10, N over w/D in [%g, %g]" % (n, *window))
+    ctx.resolution = fe_strength_resolution(n, window)
     keys = ("10",) if ctx.quick else tuple(SOFT_FE)
     N = {}
     for k in keys:
