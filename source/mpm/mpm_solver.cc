@@ -799,13 +799,8 @@ namespace geompm
       cell_hi(n_threads_, 0);
     if (averaging)
       {
-        const std::size_t ncells = std::size_t(nx_) * ny_;
-        cell_sums_.resize(n_threads_);
-        for (auto &c : cell_sums_)
-          if (c.size() != 2 * ncells)
-            c.assign(2 * ncells, 0.);
+        prepare_cell_sums();
         velocity_gradient_.resize(4 * P.size());
-        point_cell_.resize(P.size());
       }
     // F <- (I + dt L) F, V <- det(I + dt L) V, then the stress
     // dvol: the volumetric averaging's correction (cell mean - own) of the
@@ -862,6 +857,11 @@ namespace geompm
       ChunkStats  st;
       double      Sx[S], dSx[S], Sy[S], dSy[S];
       const double *G = nodes_.data();
+      // the chunk's cell range is kept in locals and stored once at the
+      // end: cell_lo[k], cell_hi[k] of the threads share a cache line, and
+      // writing them per point made 2 threads slower than 1 (false sharing)
+      std::size_t my_cell_lo = std::numeric_limits<std::size_t>::max(), my_cell_hi = 0;
+      double *    acc = averaging ? cell_sums_[k].data() : nullptr;
       for (std::size_t p = b; p < e; ++p)
         {
           const double lp = lp_of_body_[P.body[p]];
@@ -923,11 +923,10 @@ namespace geompm
               const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
               const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
               const std::size_t cell = std::size_t(cy) * nx_ + cx;
-              double *acc = cell_sums_[k].data();
               acc[2 * cell] += P.volume[p] * (L[0] + L[3]);
               acc[2 * cell + 1] += P.volume[p];
-              cell_lo[k] = std::min(cell_lo[k], cell);
-              cell_hi[k] = std::max(cell_hi[k], cell);
+              my_cell_lo = std::min(my_cell_lo, cell);
+              my_cell_hi = std::max(my_cell_hi, cell);
               point_cell_[p] = static_cast<std::uint32_t>(cell);
               for (int q = 0; q < 4; ++q)
                 velocity_gradient_[4 * p + q] = L[q];
@@ -957,29 +956,17 @@ namespace geompm
                 }
             }
         }
-      stats[k] = st;
+      stats[k]   = st;
+      cell_lo[k] = my_cell_lo;
+      cell_hi[k] = my_cell_hi;
     });
 
     if (averaging)
       {
-        // sum the thread-private cell sums into the first, then average
-        std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
-        for (unsigned k = 0; k < n_threads_; ++k)
-          if (cell_lo[k] <= cell_hi[k])
-            {
-              lo = std::min(lo, cell_lo[k]);
-              hi = std::max(hi, cell_hi[k]);
-            }
-        double *sum = cell_sums_[0].data();
-        for (unsigned k = 1; k < n_threads_; ++k)
-          for (std::size_t c = cell_lo[k]; c <= cell_hi[k] && cell_lo[k] <= cell_hi[k]; ++c)
-            {
-              sum[2 * c] += cell_sums_[k][2 * c];
-              sum[2 * c + 1] += cell_sums_[k][2 * c + 1];
-              cell_sums_[k][2 * c] = cell_sums_[k][2 * c + 1] = 0.;
-            }
+        const auto [lo, hi] = reduce_cell_sums(cell_lo, cell_hi);
+        const double *sum   = cell_sums_[0].data();
         for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
-          ChunkStats &st = stats[k];
+          ChunkStats st = stats[k]; // a local copy (no false sharing), stored back
           for (std::size_t p = b; p < e; ++p)
             {
               const double *Lp  = &velocity_gradient_[4 * p];
@@ -987,9 +974,9 @@ namespace geompm
               const double mean = sum[2 * c] / sum[2 * c + 1];
               update_state(p, Lp, st, dt * (mean - (Lp[0] + Lp[3])));
             }
+          stats[k] = st;
         });
-        for (std::size_t c = lo; c <= hi && lo <= hi; ++c)
-          sum[2 * c] = sum[2 * c + 1] = 0.;
+        clear_cell_sums(lo, hi);
       }
 
     max_signal_speed_ = 0;
@@ -1015,6 +1002,50 @@ namespace geompm
       }
   }
 
+  void MpmSolver::prepare_cell_sums()
+  {
+    const std::size_t ncells = std::size_t(nx_) * ny_;
+    cell_sums_.resize(n_threads_);
+    for (auto &c : cell_sums_)
+      if (c.size() != 2 * ncells)
+        c.assign(2 * ncells, 0.);
+    point_cell_.resize(points_.size());
+  }
+
+  std::pair<std::size_t, std::size_t>
+  MpmSolver::reduce_cell_sums(const std::vector<std::size_t> &lo,
+                              const std::vector<std::size_t> &hi)
+  {
+    // add the thread-private sums of threads 1.. into thread 0's (and zero
+    // them); returns the cell range [first, last] that holds sums
+    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
+    for (unsigned k = 0; k < n_threads_; ++k)
+      if (lo[k] <= hi[k])
+        {
+          first = std::min(first, lo[k]);
+          last  = std::max(last, hi[k]);
+        }
+    double *sum = cell_sums_[0].data();
+    for (unsigned k = 1; k < n_threads_; ++k)
+      {
+        double *own = cell_sums_[k].data();
+        for (std::size_t c = lo[k]; c <= hi[k] && lo[k] <= hi[k]; ++c)
+          {
+            sum[2 * c] += own[2 * c];
+            sum[2 * c + 1] += own[2 * c + 1];
+            own[2 * c] = own[2 * c + 1] = 0.;
+          }
+      }
+    return {first, last};
+  }
+
+  void MpmSolver::clear_cell_sums(const std::size_t first, const std::size_t last)
+  {
+    double *sum = cell_sums_[0].data();
+    for (std::size_t c = first; c <= last && first <= last; ++c)
+      sum[2 * c] = sum[2 * c + 1] = 0.;
+  }
+
   void MpmSolver::average_mean_stress()
   {
     // The pressure that the force transfer sees is the volume-weighted mean
@@ -1022,37 +1053,52 @@ namespace geompm
     // grid_to_points: the pair is the B-bar idea per cell, and averaging
     // only the strain rate (an operator that is not the transpose of the
     // force transfer) created energy in the T-bar at h = D/20.
-    auto &            P      = points_;
-    const std::size_t ncells = std::size_t(nx_) * ny_;
-    const double      x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
-    cell_pressure_.assign(2 * ncells, 0.);
-    point_cell_.resize(P.size());
-    for (std::size_t p = 0; p < P.size(); ++p)
-      {
-        const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
-        const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
-        const std::size_t c = std::size_t(cy) * nx_ + cx;
-        point_cell_[p]      = static_cast<std::uint32_t>(c);
-        cell_pressure_[2 * c] += P.volume[p] * (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
-        cell_pressure_[2 * c + 1] += P.volume[p];
-      }
+    auto &       P  = points_;
+    const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    prepare_cell_sums();
+    std::vector<std::size_t> cell_lo(n_threads_), cell_hi(n_threads_);
+    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+      double *    acc = cell_sums_[k].data();
+      std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
+      for (std::size_t p = b; p < e; ++p)
+        {
+          const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
+          const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
+          const std::size_t c = std::size_t(cy) * nx_ + cx;
+          point_cell_[p]      = static_cast<std::uint32_t>(c);
+          acc[2 * c] += P.volume[p] * (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+          acc[2 * c + 1] += P.volume[p];
+          lo = std::min(lo, c);
+          hi = std::max(hi, c);
+        }
+      cell_lo[k] = lo;
+      cell_hi[k] = hi;
+    });
+    const auto [first, last] = reduce_cell_sums(cell_lo, cell_hi);
+    const double *sum       = cell_sums_[0].data();
     // Replacing each point's pressure p by the cell mean removes the
     // volumetric elastic energy of its scatter, sum V (p^2 - mean^2)/(2K)
     // >= 0 per cell (equal K): averaging_dissipation
-    double lost = 0;
-    for (std::size_t p = 0; p < P.size(); ++p)
-      {
-        const std::size_t c    = point_cell_[p];
-        const double      mean = cell_pressure_[2 * c] / cell_pressure_[2 * c + 1];
-        const double      own  = (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
-        const double      d    = mean - own;
-        lost += P.volume[p] * (own * own - mean * mean) /
-                (2. * modulus_factor(p) * materials_.spec(P.material[p]).bulk_modulus());
-        P.sxx[p] += d;
-        P.syy[p] += d;
-        P.szz[p] += d;
-      }
-    averaging_dissipation_ += lost;
+    std::vector<double> lost(n_threads_, 0.);
+    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+      double own_lost = 0;
+      for (std::size_t p = b; p < e; ++p)
+        {
+          const std::size_t c    = point_cell_[p];
+          const double      mean = sum[2 * c] / sum[2 * c + 1];
+          const double      own  = (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+          const double      d    = mean - own;
+          own_lost += P.volume[p] * (own * own - mean * mean) /
+                      (2. * modulus_factor(p) * materials_.spec(P.material[p]).bulk_modulus());
+          P.sxx[p] += d;
+          P.syy[p] += d;
+          P.szz[p] += d;
+        }
+      lost[k] = own_lost;
+    });
+    clear_cell_sums(first, last);
+    for (const double l : lost)
+      averaging_dissipation_ += l;
   }
 
   double MpmSolver::advance()

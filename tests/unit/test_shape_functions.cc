@@ -38,6 +38,25 @@ TEST(GimpShape, PartitionOfUnityAndZeroGradientSum)
       }
 }
 
+TEST(GimpShape, BranchFreeWeightsEqualTheSpecTable)
+{
+  // weights() uses closed forms (no branches); they must equal the
+  // piecewise table of value() and derivative() node by node
+  for (double lp : {0.5, 0.25, 0.5 / 3, 0.125})
+    for (double r = -1.987; r < 3.0; r += 0.00731)
+      {
+        double    S[3], dS[3];
+        const int first = GimpShape::weights(r, lp, S, dS);
+        for (int k = 0; k < 3; ++k)
+          {
+            EXPECT_NEAR(S[k], GimpShape::value(r - (first + k), lp), 1e-14)
+              << "r = " << r << ", lp = " << lp << ", node " << k;
+            EXPECT_NEAR(dS[k], GimpShape::derivative(r - (first + k), lp), 1e-13)
+              << "r = " << r << ", lp = " << lp << ", node " << k;
+          }
+      }
+}
+
 TEST(GimpShape, StencilCoversSupport)
 {
   // Every node outside the 3-node stencil has zero weight.

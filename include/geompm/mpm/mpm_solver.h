@@ -14,6 +14,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace geompm
@@ -111,6 +112,13 @@ namespace geompm
     void geo_contact(double dt);
     void move_rigid_bodies(double dt);
     void average_mean_stress();
+    /// Thread-private per-cell sums (2 per cell) for the volumetric
+    /// averaging: size them, add threads 1.. into thread 0 over the cells
+    /// each touched (returns the range), and zero thread 0's range.
+    void prepare_cell_sums();
+    std::pair<std::size_t, std::size_t> reduce_cell_sums(const std::vector<std::size_t> &lo,
+                                                         const std::vector<std::size_t> &hi);
+    void clear_cell_sums(std::size_t first, std::size_t last);
     double max_wave_speed() const;
     void check_state();
     [[noreturn]] void report_non_finite() const;
@@ -193,7 +201,6 @@ namespace geompm
     std::vector<std::vector<double>> cell_sums_;
     std::vector<double>              velocity_gradient_;
     std::vector<std::uint32_t>       point_cell_;
-    std::vector<double>              cell_pressure_;
     std::vector<double>       wave_speed_;   // per material
     std::vector<MaterialType> kind_;         // per material
     std::vector<char>         variable_strength_; // per material: s_u not constant

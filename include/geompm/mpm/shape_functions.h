@@ -4,6 +4,7 @@
 // grad S = (Sx' Sy, Sx Sy') / h. Each kernel fills its stencil of nodes
 // starting at the returned first node index.
 
+#include <algorithm>
 #include <cmath>
 
 namespace geompm
@@ -56,17 +57,26 @@ namespace geompm
         return -s * (1. + lp - a) / (2. * lp);
       return 0.;
     }
-    /// Nodes nearest - 1 ... nearest + 1 (enough for lp < 1/2).
+    /// Nodes nearest - 1 ... nearest + 1 (enough for lp <= 1/2), without
+    /// branches: with xi = r - nearest in [-1/2, 1/2), the outer weights are
+    /// the particle's average of the hat of the node beside it,
+    /// S_{+1} = (max(0, xi + lp)^2 - max(0, xi - lp)^2) / (4 lp), and the
+    /// mirror image for S_{-1}; the middle one is 1 - S_{-1} - S_{+1}
+    /// (partition of unity). Equal to value() and derivative() above.
     static inline int weights(const double r, const double lp, double S[3], double dS[3])
     {
-      const int first = static_cast<int>(std::floor(r + 0.5)) - 1;
-      for (int k = 0; k < 3; ++k)
-        {
-          const double xi = r - (first + k);
-          S[k]            = value(xi, lp);
-          dS[k]           = derivative(xi, lp);
-        }
-      return first;
+      const double nearest = std::floor(r + 0.5);
+      const double xi      = r - nearest;
+      const double inv2lp  = 0.5 / lp;
+      const double up = std::max(0., xi + lp), wp = std::max(0., xi - lp);
+      const double um = std::max(0., lp - xi), wm = std::max(0., -xi - lp);
+      S[2]  = 0.5 * inv2lp * (up * up - wp * wp);
+      S[0]  = 0.5 * inv2lp * (um * um - wm * wm);
+      S[1]  = 1. - S[0] - S[2];
+      dS[2] = inv2lp * (up - wp);
+      dS[0] = -inv2lp * (um - wm);
+      dS[1] = -(dS[0] + dS[2]);
+      return static_cast<int>(nearest) - 1;
     }
   };
 } // namespace geompm
