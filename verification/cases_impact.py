@@ -251,8 +251,22 @@ def slide_key(su, v0):
 def slide_end_time(v0):
     """Long enough for the fed flow to cross the 15 m and settle: the front
     runs at several m/s whatever v0 (a weak layer spreading on a smooth
-    bed); the flow behind it needs ~15 m / v0 to be renewed."""
+    bed); the flow behind it needs ~15 m / v0 to be renewed. The solver
+    stops earlier, once the flow has been steady for slide_hold(v0)."""
     return 6.0 + 15.0 / v0
+
+
+def slide_window(v0):
+    """The stabilised-flow test's window: mass rates in and out over the
+    last max(1 s, 4 m / v0)."""
+    return max(1.0, 4.0 / v0)
+
+
+def slide_hold(v0):
+    """How long the flow must stay steady before the solver stops (the
+    averaging window of q and H): one test window, and at least 2 s so
+    that the 1 s snapshots give H from two or three of them."""
+    return max(2.0, slide_window(v0))
 
 
 def slide_overrides(n, su, v0, extra=None):
@@ -265,6 +279,9 @@ def slide_overrides(n, su, v0, extra=None):
          "Bodies/slide/Initial velocity": "%s; 0" % g(v0),
          "Bodies/slide/Inflow velocity": g(v0),
          "Time/End time": g(slide_end_time(v0)),
+         "Time/Steady flow window": g(slide_window(v0)),
+         "Time/Steady flow tolerance": g(STABLE_TOLERANCE),
+         "Time/Steady flow hold": g(slide_hold(v0)),
          "Output/Series interval": "0.02",
          "Output/Snapshot interval": "1",
          "Output/Snapshot CSV": "true"}
@@ -299,7 +316,7 @@ def stabilised_window(series, window):
         k -= 1
     # the window starts when the rates have matched over a whole window
     t_start = t[k]
-    if t[-1] - t_start < window:
+    if t[-1] - t_start < window * (1 - 1e-9):
         return None
     return float(t_start), float(t[-1]), float(diff[k:].max())
 
@@ -330,7 +347,7 @@ def slide_case_run(ctx, n, su, v0, primary=False):
     r = ctx.run("slide_impact.prm", "D%d_%s" % (n, key), slide_overrides(n, su, v0),
                 primary=primary)
     s = r.series()
-    win = stabilised_window(s, window=max(1.0, 4.0 / v0))
+    win = stabilised_window(s, window=slide_window(v0))
     out = {"run": r, "stabilised": win is not None}
     if win is None:
         return out
@@ -381,23 +398,25 @@ def plot_q_time(results, png, title):
 @case("slide_impact", "a slide fed at v0 hits a half-embedded pipe: 16 cases (s_u x v0), "
       "q in the stabilised flow, fit q = N_p + C_d J/2")
 def slide_impact(ctx):
-    # quick: two cases at h = D/10; full: the 16 at h = D/10 and the case
-    # s_u = 1 kPa, v0 = 2 m/s again at D/20 (VERIFICATION asks for D/40:
-    # 64x the D/10 cost per case, about an hour each on this machine)
+    # quick: two cases at h = D/10; full: the case s_u = 1 kPa, v0 = 2 m/s
+    # at D/40 (VERIFICATION's resolution; 64x the D/10 cost) and D/20, then
+    # the 16 at h = D/10
     n = 10
     cases = [(1.0, 2), (0.4, 4)] if ctx.quick else [(su, v0) for su in SLIDE_SU
                                                     for v0 in SLIDE_V0]
     ctx.resolution = "h = D/%d" % n + ("" if ctx.quick else
-                                       "; s_u = 1 kPa, v0 = 2 m/s also at D/20")
-    if not ctx.quick:
-        with ctx.section("D20"):
-            fine = slide_case_run(ctx, 20, 1.0, 2)
-            ctx.detail("wall_D20_1_2", fine["run"].wall_seconds)
-            ctx.measure("stabilised_D20_1_2", 1.0 if fine["stabilised"] else 0.0,
+                                       "; s_u = 1 kPa, v0 = 2 m/s also at D/40 and D/20")
+    for fine_n in ([] if ctx.quick else [40, 20]):
+        tag_n = "D%d_1_2" % fine_n
+        with ctx.section("D%d" % fine_n):
+            fine = slide_case_run(ctx, fine_n, 1.0, 2)
+            ctx.measure("wall_" + tag_n, fine["run"].wall_seconds,
+                        REPORT if fine_n != 40 else between(0, 1800))
+            ctx.measure("stabilised_" + tag_n, 1.0 if fine["stabilised"] else 0.0,
                         between(1, 1))
             if fine["stabilised"]:
                 for k in ("q", "vi", "H", "J"):
-                    ctx.measure("%s_D20_1_2" % k, fine[k], REPORT)
+                    ctx.measure("%s_%s" % (k, tag_n), fine[k], REPORT)
     results = {}
     for su, v0 in cases:
         key = slide_key(su, v0)
@@ -442,7 +461,7 @@ def slide_impact(ctx):
         main = results.get((1.0, 2))
         if main is not None:
             png = os.path.join(RESULTS_DIR, tag + "_velocity.png")
-            end = slide_end_time(2)
+            end = float(main["run"].series()["time"][-1])  # the steady-flow stop
             plot_runout.plot_velocity_snapshots(
                 main["run"].outdir, (1, 0), PIPE_D / n, png,
                 "slide_impact s_u = 1 kPa, v0 = 2 m/s: speed (cell means)",

@@ -4,6 +4,7 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -93,6 +94,19 @@ namespace geompm
                         "results/stop_time, the start of that rest (0 = off).");
       prm.declare_entry("Stop duration", "1", Patterns::Double(0),
                         "Simulated time [s] the points must stay below Stop speed.");
+      prm.declare_entry("Steady flow window", "0", Patterns::Double(0),
+                        "Steady-flow stop for scenes with an inflow and a free face [s]: "
+                        "the mass rates in and out are taken over the last this many "
+                        "seconds of the series rows (series.csv mass_in, mass_out); the "
+                        "run ends once they have agreed within Steady flow tolerance for "
+                        "Steady flow hold seconds, and summary.json gets "
+                        "results/steady_flow_time, when they began to agree (0 = off: run "
+                        "to End time).");
+      prm.declare_entry("Steady flow tolerance", "0.05", Patterns::Double(0),
+                        "Steady-flow stop: largest |rate out - rate in| / rate in.");
+      prm.declare_entry("Steady flow hold", "1", Patterns::Double(0),
+                        "Steady-flow stop: simulated time [s] the rates must keep agreeing "
+                        "(the window over which the steady results are averaged).");
       prm.leave_subsection();
     }
 
@@ -654,6 +668,11 @@ namespace geompm
       scene.time.stop_speed      = prm.get_double("Stop speed");
       scene.time.enforce_cfl     = prm.get_bool("Enforce CFL limit");
       scene.time.stop_duration   = prm.get_double("Stop duration");
+      scene.time.steady_window    = prm.get_double("Steady flow window");
+      scene.time.steady_tolerance = prm.get_double("Steady flow tolerance");
+      scene.time.steady_hold      = prm.get_double("Steady flow hold");
+      if (scene.time.steady_window > 0 && !(scene.time.steady_tolerance > 0))
+        ctx.fail("Time/Steady flow tolerance", "expected a positive tolerance");
       if (!(scene.time.end_time > 0))
         ctx.fail("Time/End time", "expected a positive time");
       if (!(scene.time.cfl > 0) && scene.time.fixed_time_step == 0)
@@ -1065,6 +1084,11 @@ namespace geompm
         prm.leave_subsection();
       }
       prm.leave_subsection();
+      if (scene.time.steady_window > 0 &&
+          std::none_of(scene.bodies.begin(), scene.bodies.end(),
+                       [](const BodySpec &b) { return b.inflow_velocity > 0; }))
+        ctx.fail("Time/Steady flow window",
+                 "a steady-flow stop needs a body with an Inflow velocity");
 
       prm.enter_subsection("Contact");
       for (const auto &name : section.contacts)

@@ -47,6 +47,11 @@ namespace geompm
     double last_front_time = 0;
     double rest_start = -1;         ///< stop detection: time the rest began (-1: moving)
     bool   at_rest    = false;      ///< stop detection fired
+    /// steady-flow stop: (t, mass in, mass out) at the series rows, the
+    /// time the rates began to agree (-1: not now) and whether it fired
+    std::vector<std::array<double, 3>> mass_rows;
+    double steady_start = -1;
+    bool   steady       = false;
   };
 
   namespace
@@ -1541,6 +1546,13 @@ namespace geompm
       .add("final_mass", t.mass);
     for (const auto &spec : scene_.results)
       r.add(spec.name, named_result(spec, cols, output_->rows));
+    if (scene_.time.steady_window > 0)
+      {
+        if (output_->steady)
+          r.add("steady_flow_time", output_->steady_start);
+        else
+          r.add_null("steady_flow_time");
+      }
     if (scene_.time.stop_speed > 0)
       {
         if (output_->at_rest)
@@ -1551,6 +1563,34 @@ namespace geompm
     j.add("results", r);
     j.add("rigid_points", rigid_points_.x.size());
     j.write(output_->dir + "/summary.json");
+  }
+
+  bool MpmSolver::steady_flow(Output &o) const
+  {
+    // At a series row: the inflow and outflow mass rates over the last
+    // window W, r = (m(t) - m(t - W)) / W' with W' >= 0.9 W the span of the
+    // rows; steady while |r_out - r_in| < tol r_in, and the stop fires
+    // once that has held for Steady flow hold (the same test as the
+    // suite's stabilised window, verification/cases_impact.py).
+    const auto &T = scene_.time;
+    o.mass_rows.push_back({time_, mass_in_, mass_out_});
+    const auto &rows = o.mass_rows;
+    std::size_t j    = 0;
+    while (j + 1 < rows.size() && rows[j][0] < time_ - T.steady_window * (1 + 1e-12))
+      ++j;
+    const double span = time_ - rows[j][0];
+    bool         ok   = false;
+    if (span >= 0.9 * T.steady_window && span > 0)
+      {
+        const double r_in  = (mass_in_ - rows[j][1]) / span;
+        const double r_out = (mass_out_ - rows[j][2]) / span;
+        ok = r_in > 0 && std::abs(r_out - r_in) < T.steady_tolerance * r_in;
+      }
+    if (!ok)
+      o.steady_start = -1;
+    else if (o.steady_start < 0)
+      o.steady_start = time_;
+    return ok && time_ - o.steady_start >= T.steady_hold * (1 - 1e-12);
   }
 
   int MpmSolver::run()
@@ -1638,7 +1678,17 @@ namespace geompm
                     break;
                   }
               }
+            if (scene_.time.steady_window > 0 && steady_flow(o))
+              {
+                o.steady = true;
+                message  = "steady flow: the mass rates in and out agree since t = " +
+                          std::to_string(o.steady_start) + " s";
+                std::cout << "geompm: " << message << std::endl;
+                // the final snapshot and row are written below
+              }
           }
+        if (o.steady)
+          break;
         if (snapshots && time_ >= o.next_snapshot * (1 - 1e-12))
           {
             write_snapshot();

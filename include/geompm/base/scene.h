@@ -153,6 +153,12 @@ namespace geompm
     bool     enforce_cfl     = true; ///< refuse a fixed dt above the CFL limit
     double   stop_speed      = 0;
     double   stop_duration   = 1;
+    /// Steady-flow stop (inflow scenes): the run ends once the outflow
+    /// mass rate over the last steady_window seconds has stayed within
+    /// steady_tolerance of the inflow rate for steady_hold seconds (0: off)
+    double   steady_window    = 0;
+    double   steady_tolerance = 0.05;
+    double   steady_hold      = 0;
   };
 
   struct MpmSpec

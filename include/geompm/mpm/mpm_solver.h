@@ -227,6 +227,9 @@ namespace geompm
     struct Threads;
     std::unique_ptr<Threads> threads_;
     struct Output;
+    /// Steady-flow stop (Time/Steady flow window): record this series row's
+    /// masses and say whether the rates in and out have agreed long enough.
+    bool steady_flow(Output &o) const;
     std::unique_ptr<Output> output_;
   };
 } // namespace geompm
