@@ -469,16 +469,21 @@ namespace geompm
     for (std::size_t i = 0; i < n; ++i)
       {
         const double x = points_.x[i], y = points_.y[i];
-        // points past a free boundary leave the domain (SPEC 1, step 4)
-        const bool gone = (x < x0 && bc[0] == BoundaryType::free) ||
+        // points past a free boundary leave the domain (SPEC 1, step 4);
+        // retired ones (retire_lost_points) have left already
+        const bool retired = points_.mass[i] <= 0;
+        const bool gone = retired || (x < x0 && bc[0] == BoundaryType::free) ||
                           (x > xmax && bc[1] == BoundaryType::free) ||
                           (y < y0 && bc[2] == BoundaryType::free) ||
                           (y > ymax && bc[3] == BoundaryType::free);
         if (gone)
           {
             points_.cell[i] = ncells; // sentinel: dropped
-            mass_out_ += points_.mass[i] / scene_.mpm.density_scaling;
-            energy_out_ += point_energy(i);
+            if (!retired)
+              {
+                mass_out_ += points_.mass[i] / scene_.mpm.density_scaling;
+                energy_out_ += point_energy(i);
+              }
             continue;
           }
         const int ix = std::clamp(static_cast<int>(std::floor((x - x0) * inv_h_)), 0, int(nx_) - 1);
@@ -493,6 +498,44 @@ namespace geompm
       if (points_.cell[i] < ncells)
         order_[counts_[points_.cell[i]]++] = static_cast<std::uint32_t>(i);
     points_.permute(order_, scratch_);
+    points_lost_ = false;
+    retired_     = 0;
+  }
+
+  void MpmSolver::retire_lost_points()
+  {
+    // Between two sorts a point that crossed a free face stays in the
+    // arrays but no longer takes part: zero mass and volume give it no
+    // weight in points to grid (mass, momentum, force) or in the volume
+    // averages, and no energy; it is parked just inside the grid so that
+    // its stencil stays in the node array. The next sort removes it.
+    auto &       P   = points_;
+    const auto & bc  = scene_.grid.boundary;
+    const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
+    const double xmax = scene_.grid.x_max(), ymax = scene_.grid.y_max();
+    const double in   = 1e-6 * scene_.grid.cell_size;
+    for (std::size_t i = 0; i < P.size(); ++i)
+      {
+        const double x = P.x[i], y = P.y[i];
+        const bool   gone = (x < x0 && bc[0] == BoundaryType::free) ||
+                          (x > xmax && bc[1] == BoundaryType::free) ||
+                          (y < y0 && bc[2] == BoundaryType::free) ||
+                          (y > ymax && bc[3] == BoundaryType::free);
+        if (!gone)
+          continue;
+        if (P.mass[i] > 0)
+          {
+            mass_out_ += P.mass[i] / scene_.mpm.density_scaling;
+            energy_out_ += point_energy(i);
+            ++retired_;
+          }
+        P.mass[i] = P.volume[i] = P.vx[i] = P.vy[i] = 0.;
+        P.sxx[i] = P.syy[i] = P.sxy[i] = P.szz[i] = 0.;
+        if (!P.fx.empty())
+          P.fx[i] = P.fy[i] = 0.;
+        P.x[i] = std::clamp(x, x0 + in, xmax - in);
+        P.y[i] = std::clamp(y, y0 + in, ymax - in);
+      }
     points_lost_ = false;
   }
 
@@ -976,7 +1019,7 @@ namespace geompm
             {
               const double *Lp  = &velocity_gradient_[4 * p];
               const std::size_t c = point_cell_[p];
-              const double mean = sum[2 * c] / sum[2 * c + 1];
+              const double mean = sum[2 * c + 1] > 0 ? sum[2 * c] / sum[2 * c + 1] : Lp[0] + Lp[3];
               update_state(p, Lp, st, dt * (mean - (Lp[0] + Lp[3])));
             }
           stats[k] = st;
@@ -1090,8 +1133,9 @@ namespace geompm
       for (std::size_t p = b; p < e; ++p)
         {
           const std::size_t c    = point_cell_[p];
-          const double      mean = sum[2 * c] / sum[2 * c + 1];
           const double      own  = (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+          // a cell of retired (zero-volume) points only keeps its own
+          const double      mean = sum[2 * c + 1] > 0 ? sum[2 * c] / sum[2 * c + 1] : own;
           const double      d    = mean - own;
           own_lost += P.volume[p] * (own * own - mean * mean) /
                       (2. * modulus_factor(p) * materials_.spec(P.material[p]).bulk_modulus());
@@ -1200,7 +1244,7 @@ namespace geompm
           }
       }
     if (points_lost_)
-      sort_points();
+      retire_lost_points();
   }
 
   void MpmSolver::report_non_finite() const
@@ -1363,6 +1407,7 @@ namespace geompm
   {
     if (output_->last_series_time == time_)
       return;
+    remove_retired_points();
     output_->last_series_time = time_;
     const auto          t = totals();
     std::vector<double> row = {time_, double(step_), dt_, double(points_.size()), t.mass,
@@ -1444,6 +1489,7 @@ namespace geompm
 
   void MpmSolver::write_snapshot()
   {
+    remove_retired_points();
     auto &            o = *output_;
     std::ostringstream stem;
     stem << "points_" << std::setw(5) << std::setfill('0') << o.snapshot_count;
@@ -1573,7 +1619,7 @@ namespace geompm
     // once that has held for Steady flow hold (the same test as the
     // suite's stabilised window, verification/cases_impact.py).
     const auto &T = scene_.time;
-    o.mass_rows.push_back({time_, mass_in_, mass_out_});
+    o.mass_rows.push_back({{time_, mass_in_, mass_out_}});
     const auto &rows = o.mass_rows;
     std::size_t j    = 0;
     while (j + 1 < rows.size() && rows[j][0] < time_ - T.steady_window * (1 + 1e-12))
@@ -1718,6 +1764,7 @@ namespace geompm
           write_snapshot();
         if (scene_.output.write_final_points)
           {
+            remove_retired_points();
             const auto su = point_strengths();
             const auto vg = point_grid_velocities();
             write_points_csv(o.dir + "/points_final.csv", points_, su.empty() ? nullptr : &su, &vg);

@@ -325,6 +325,15 @@ TEST(Solver, InflowFeedsAndOutflowRemovesMass)
           }
       const auto t = solver.totals();
       EXPECT_NEAR(t.mass, m0 + t.mass_in - t.mass_out, 1e-9 * m0);
+      // a point that crossed the free face is counted out at once and kept,
+      // inert (zero mass) and inside the grid, until the next sort removes it
+      std::size_t inert = 0;
+      for (std::size_t i = 0; i < P.size(); ++i)
+        {
+          EXPECT_LE(P.x[i], 1.0) << "point " << P.id[i] << " left the grid";
+          inert += P.mass[i] <= 0;
+        }
+      EXPECT_LE(inert, 4u * 20u) << "retired points must go at the next sort";
       if (std::abs(solver.time() - 0.5) < 0.005)
         {
           EXPECT_NEAR(t.mass_in, rho * H0 * v0 * solver.time(), rho * H0 * spacing * 1.01);

@@ -112,6 +112,16 @@ namespace geompm
     void geo_contact(double dt);
     void move_rigid_bodies(double dt);
     void average_mean_stress();
+    /// Retire the points that crossed a free face this step: count their
+    /// mass and energy out and make them inert until the next sort removes
+    /// them (a sort per step of outflow cost a quarter of slide_impact).
+    void retire_lost_points();
+    /// Remove retired points now (before output reads the points).
+    void remove_retired_points()
+    {
+      if (retired_ > 0)
+        sort_points();
+    }
     /// Thread-private per-cell sums (2 per cell) for the volumetric
     /// averaging: size them, add threads 1.. into thread 0 over the cells
     /// each touched (returns the range), and zero thread 0's range.
@@ -214,6 +224,9 @@ namespace geompm
     double        max_signal_speed_ = 0;
     double        max_motion_speed_ = 0; ///< largest grid velocity at a point, last step
     bool          non_finite_ = false, points_lost_ = false;
+    /// points past a free face retired (zero mass, volume, velocity and
+    /// stress, parked just inside the grid) and not yet removed by a sort
+    std::size_t   retired_ = 0;
     bool          left_through_wall_ = false;
     unsigned      n_threads_ = 1;
     unsigned long contact_nodes_ = 0;
