@@ -265,8 +265,11 @@ def slide_window(v0):
 def slide_hold(v0):
     """How long the flow must stay steady before the solver stops (the
     averaging window of q and H): one test window, and at least 2 s so
-    that the 1 s snapshots give H from two or three of them."""
-    return max(2.0, slide_window(v0))
+    that the 1 s snapshots give H from two or three of them, plus 0.5 s:
+    the test here reads series.csv's rounded masses, and a rate difference
+    of exactly 5 % at a row passed in the solver and failed here
+    (s_u = 0.4 kPa, v0 = 2 m/s at D/10), leaving 1.96 s of the 2 s window."""
+    return max(2.0, slide_window(v0)) + 0.5
 
 
 def slide_overrides(n, su, v0, extra=None):

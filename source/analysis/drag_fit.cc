@@ -139,14 +139,24 @@ namespace geompm
       }
     const auto         lin = fit_linear_drag(J, q, j_min);
     const auto         hyp = fit_hyperbolic_drag(J, q);
+    // JSON has no NaN: a value that does not exist (the hyperbola's
+    // asymptote when c <= 0, i.e. q does not grow linearly at large J) is null
+    const auto num = [](const double v) {
+      std::ostringstream s;
+      s << std::setprecision(10);
+      if (std::isfinite(v))
+        s << v;
+      else
+        s << "null";
+      return s.str();
+    };
     std::ostringstream o;
-    o << std::setprecision(10);
-    o << "{\n  \"runs\": " << J.size() << ",\n  \"linear\": {\"J_min\": " << j_min
-      << ", \"runs\": " << lin.n << ", \"Np\": " << lin.Np << ", \"Cd\": " << lin.Cd
-      << ", \"rms\": " << lin.rms << "},\n  \"hyperbolic\": {\"a\": " << hyp.a
-      << ", \"b\": " << hyp.b << ", \"c\": " << hyp.c << ", \"q0\": " << hyp.q0
-      << ", \"Np_inf\": " << hyp.Np_inf << ", \"Cd_inf\": " << hyp.Cd_inf
-      << ", \"rms\": " << hyp.rms << "}\n}\n";
+    o << "{\n  \"runs\": " << J.size() << ",\n  \"linear\": {\"J_min\": " << num(j_min)
+      << ", \"runs\": " << lin.n << ", \"Np\": " << num(lin.Np) << ", \"Cd\": " << num(lin.Cd)
+      << ", \"rms\": " << num(lin.rms) << "},\n  \"hyperbolic\": {\"a\": " << num(hyp.a)
+      << ", \"b\": " << num(hyp.b) << ", \"c\": " << num(hyp.c) << ", \"q0\": " << num(hyp.q0)
+      << ", \"Np_inf\": " << num(hyp.Np_inf) << ", \"Cd_inf\": " << num(hyp.Cd_inf)
+      << ", \"rms\": " << num(hyp.rms) << "}\n}\n";
     return o.str();
   }
 } // namespace geompm

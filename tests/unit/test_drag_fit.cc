@@ -64,3 +64,22 @@ TEST(DragFit, BadInputIsRefused)
     }
   std::remove(file.c_str());
 }
+
+// q that levels off at large J (q^2 concave in J: c < 0) has no linear
+// asymptote; the JSON says null there (JSON has no NaN) and stays readable
+TEST(DragFit, FileFitWritesNullForAMissingAsymptote)
+{
+  const std::string file = testing::TempDir() + "drag_fit_concave.csv";
+  {
+    std::ofstream f(file);
+    f << "J,q\n";
+    for (double J : {0.5, 2., 5., 10., 20., 30.})
+      f << J << "," << std::sqrt(50. + 16. * J - 0.05 * J * J) << "\n";
+  }
+  const std::string json = fit_drag_file(file, 0);
+  std::remove(file.c_str());
+  EXPECT_EQ(json.find("nan"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"Np_inf\": null"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"Cd_inf\": null"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"q0\": 7.071"), std::string::npos) << json; // sqrt(50), q written to 6 digits
+}
