@@ -63,8 +63,13 @@ namespace geompm
       for (int j = j0; j < j1; ++j)
         for (int i = i0; i < i1; ++i)
           {
+            // a weight of round-off size (a point exactly at the edge of
+            // its support: (1 + l_p) h from the node) must not make the
+            // node a contact node: its tau_max h friction would act a cell
+            // away from the body (strip footing B/20: N 5.14 or 5.27 with
+            // the same formula compiled two ways)
             const double w = Sx[i] * Sy[j];
-            if (w <= 0)
+            if (w <= 1e-12)
               continue;
             const std::size_t node = std::size_t(iy + j + 1) * row_ + std::size_t(ix + i + 1);
             r.mass[node] += w * m;
