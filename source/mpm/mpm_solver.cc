@@ -69,6 +69,16 @@ namespace geompm
       return false;
     }
 
+    /// A point past a free face has left the domain (SPEC 1, step 4).
+    bool past_free_face(const GridSpec &g, const double x, const double y)
+    {
+      const auto &bc = g.boundary;
+      return (x < g.origin[0] && bc[0] == BoundaryType::free) ||
+             (x > g.x_max() && bc[1] == BoundaryType::free) ||
+             (y < g.origin[1] && bc[2] == BoundaryType::free) ||
+             (y > g.y_max() && bc[3] == BoundaryType::free);
+    }
+
     bool has_front_probe(const BodySpec &b)
     {
       return !b.rigid && (b.front_direction[0] != 0 || b.front_direction[1] != 0);
@@ -464,18 +474,13 @@ namespace geompm
     const double      x0     = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
     const unsigned    ncells = nx_ * ny_;
     counts_.assign(ncells + 1, 0);
-    const auto &bc = scene_.grid.boundary;
-    const double xmax = scene_.grid.x_max(), ymax = scene_.grid.y_max();
     for (std::size_t i = 0; i < n; ++i)
       {
         const double x = points_.x[i], y = points_.y[i];
         // points past a free boundary leave the domain (SPEC 1, step 4);
         // retired ones (retire_lost_points) have left already
         const bool retired = points_.mass[i] <= 0;
-        const bool gone = retired || (x < x0 && bc[0] == BoundaryType::free) ||
-                          (x > xmax && bc[1] == BoundaryType::free) ||
-                          (y < y0 && bc[2] == BoundaryType::free) ||
-                          (y > ymax && bc[3] == BoundaryType::free);
+        const bool gone    = retired || past_free_face(scene_.grid, x, y);
         if (gone)
           {
             points_.cell[i] = ncells; // sentinel: dropped
@@ -509,19 +514,14 @@ namespace geompm
     // weight in points to grid (mass, momentum, force) or in the volume
     // averages, and no energy; it is parked just inside the grid so that
     // its stencil stays in the node array. The next sort removes it.
-    auto &       P   = points_;
-    const auto & bc  = scene_.grid.boundary;
+    auto &       P  = points_;
     const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
     const double xmax = scene_.grid.x_max(), ymax = scene_.grid.y_max();
     const double in   = 1e-6 * scene_.grid.cell_size;
     for (std::size_t i = 0; i < P.size(); ++i)
       {
         const double x = P.x[i], y = P.y[i];
-        const bool   gone = (x < x0 && bc[0] == BoundaryType::free) ||
-                          (x > xmax && bc[1] == BoundaryType::free) ||
-                          (y < y0 && bc[2] == BoundaryType::free) ||
-                          (y > ymax && bc[3] == BoundaryType::free);
-        if (!gone)
+        if (!past_free_face(scene_.grid, x, y))
           continue;
         if (P.mass[i] > 0)
           {
