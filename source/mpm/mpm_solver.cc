@@ -50,6 +50,7 @@ namespace geompm
     /// steady-flow stop: (t, mass in, mass out) at the series rows, the
     /// time the rates began to agree (-1: not now) and whether it fired
     std::vector<std::array<double, 3>> mass_rows;
+    std::size_t window_first = 0; ///< first of mass_rows inside the window
     double steady_start = -1;
     bool   steady       = false;
   };
@@ -966,16 +967,15 @@ namespace geompm
           P.vy[p]         = vy;
           if (averaging)
             {
-              // cell of the point at the start of the step; its volumetric
+              // cell of the point at the start of the step, as the mean
+              // stress averaging of this step found it (average_mean_stress
+              // runs first and no point has moved since); its volumetric
               // rate enters the cell average (volume weighted)
-              const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
-              const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
-              const std::size_t cell = std::size_t(cy) * nx_ + cx;
+              const std::size_t cell = point_cell_[p];
               acc[2 * cell] += P.volume[p] * (L[0] + L[3]);
               acc[2 * cell + 1] += P.volume[p];
               my_cell_lo = std::min(my_cell_lo, cell);
               my_cell_hi = std::max(my_cell_hi, cell);
-              point_cell_[p] = static_cast<std::uint32_t>(cell);
               for (int q = 0; q < 4; ++q)
                 velocity_gradient_[4 * p + q] = L[q];
             }
@@ -1621,7 +1621,7 @@ namespace geompm
     const auto &T = scene_.time;
     o.mass_rows.push_back({{time_, mass_in_, mass_out_}});
     const auto &rows = o.mass_rows;
-    std::size_t j    = 0;
+    std::size_t &j   = o.window_first; // rows before it are older than the window
     while (j + 1 < rows.size() && rows[j][0] < time_ - T.steady_window * (1 + 1e-12))
       ++j;
     const double span = time_ - rows[j][0];
