@@ -10,7 +10,8 @@ without hiding the other parts.
 
 A case may also define a sweep (``sweep=Sweep(resolutions, error_fn)``):
 ``resolutions(quick)`` lists (label, h, params) and ``error_fn(ctx, label,
-params)`` runs one resolution and returns its error against the reference.
+params)`` runs one resolution and returns its error against the reference
+(see ``Sweep`` for a computed reference and rows of both solvers).
 
 To add a case: write a function below, decorate it, add its prm file.
 """
@@ -25,10 +26,18 @@ CASES = {}
 
 
 class Sweep:
-    def __init__(self, resolutions, error_fn, error_key):
+    """A resolution sweep. ``reference(ctx, quick)``, when given, runs first
+    and returns (value, text): the value every row's error is measured
+    against when there is no closed-form one (e.g. the finest FE run); it
+    reaches ``error_fn`` as ``params["reference"]``. A row's params may name
+    its ``"solver"`` ("MPM" or "FE"), so that one sweep holds the run
+    time-error curves of both solvers."""
+
+    def __init__(self, resolutions, error_fn, error_key, reference=None):
         self.resolutions = resolutions
         self.error_fn = error_fn
         self.error_key = error_key
+        self.reference = reference
 
 
 def case(name, description, sweep=None):

@@ -462,27 +462,65 @@ def mpm_counterpart(ctx, mpm_case, key, fe_value):
 # the MPM's 0.04 m wedge); N is averaged over z in [0.015, 0.03] as in the
 # MPM case, where the flow is self-similar.
 
+def wedge_fe_run(ctx, key, fine, variant, extra=None, primary=False):
+    """One FE wedge run with elements of `fine` at the wedge; N over z in
+    WEDGE_WINDOW and its oscillation."""
+    z0 = 2 * 1.25e-3
+    o = {"Solver": "FE", "Grid/Number of cells": "100, 130",
+         "Bodies/wedge/Wedge": "0, %s, 60, 0.08" % g(0.08 - z0),
+         "Time/End time": g((0.03 - z0) / 0.01),
+         "FE/Fine element size": g(fine), "FE/Coarse element size": "0.01",
+         "FE/Increments": str(int(round((0.03 - z0) / (0.05 * fine)))),
+         "FE/Maximum Newton iterations": "40"}
+    o.update(extra or {})
+    r = ctx.run("wedge.prm", variant, o, primary=primary)
+    N, osc = wedge_N(r, z0)
+    return N, osc, r
+
+
+WEDGE_A03 = {"Contact/faces/Tangential": "maximum shear",
+             "Contact/faces/Adhesion factor": "0.3"}
+
+
+# Mesh convergence, MPM and FE on one plot (issue 5): the smooth wedge's N
+# against the FE's at half the finest element size of the case.
+def wedge_sweep_reference(ctx, quick):
+    fine = 2.5e-3 if quick else 0.625e-3
+    N, _, _ = wedge_fe_run(ctx, "smooth", fine, "sweep_ref_fine%g" % (fine * 1e3))
+    return N, "FE N_steady_smooth at %g mm" % (fine * 1e3)
+
+
+def wedge_sweep_resolutions(quick):
+    mpm = (4,) if quick else (4, 2, 1)
+    fe = (5e-3,) if quick else (5e-3, 2.5e-3, 1.25e-3)
+    return ([("%g mm" % (1.25 * s), 1.25e-3 * s, {"solver": "MPM", "scale": s}) for s in mpm] +
+            [("%g mm" % (f * 1e3), f, {"solver": "FE", "fine": f}) for f in fe])
+
+
+def wedge_sweep_error(ctx, label, prm):
+    if prm["solver"] == "MPM":
+        s = prm["scale"]
+        r = ctx.run("wedge.prm", "sweep_mpm_h%d" % s, wedge_overrides(s))
+        N, _ = wedge_N(r)
+    else:
+        N, _, r = wedge_fe_run(ctx, "smooth", prm["fine"],
+                               "sweep_fe_fine%g" % (prm["fine"] * 1e3))
+    return abs(N - prm["reference"]) / prm["reference"], r
+
+
 @case("wedge_fe", "FE (RITSS): 60-degree wedge (smooth and alpha = 0.3), side by side "
-      "with the MPM case")
+      "with the MPM case",
+      sweep=Sweep(wedge_sweep_resolutions, wedge_sweep_error, "N_smooth_error",
+                  reference=wedge_sweep_reference))
 def wedge_fe(ctx):
     fine = 2.5e-3 if ctx.quick else 1.25e-3
-    z0 = 2 * 1.25e-3
     ctx.resolution = ("FE RITSS, P2 triangles %g m at the wedge to 0.01 m, the wedge 0.05 "
-                      "elements per increment, wished in place at z = %g m" % (fine, z0))
+                      "elements per increment, wished in place at z = %g m" % (fine, 2 * 1.25e-3))
     N = {}
-    for key, extra in (("smooth", {}),
-                       ("a03", {"Contact/faces/Tangential": "maximum shear",
-                                "Contact/faces/Adhesion factor": "0.3"})):
+    for key, extra in (("smooth", {}), ("a03", WEDGE_A03)):
         with ctx.section(key):
-            o = {"Solver": "FE", "Grid/Number of cells": "100, 130",
-                 "Bodies/wedge/Wedge": "0, %s, 60, 0.08" % g(0.08 - z0),
-                 "Time/End time": g((0.03 - z0) / 0.01),
-                 "FE/Fine element size": g(fine), "FE/Coarse element size": "0.01",
-                 "FE/Increments": str(int(round((0.03 - z0) / (0.05 * fine)))),
-                 "FE/Maximum Newton iterations": "40"}
-            o.update(extra)
-            r = ctx.run("wedge.prm", "%s_fine%g" % (key, fine * 1e3), o, primary=(key == "smooth"))
-            N[key], osc = wedge_N(r, z0)
+            N[key], osc, r = wedge_fe_run(ctx, key, fine, "%s_fine%g" % (key, fine * 1e3),
+                                          extra, primary=(key == "smooth"))
             ctx.measure("N_steady_" + key, N[key], REPORT)
             ctx.measure("oscillation_" + key, osc, REPORT)
             tbar_fe_details(ctx, r, "_" + key)
@@ -490,8 +528,43 @@ def wedge_fe(ctx):
     ctx.measure("rough_over_smooth", N["a03"] / N["smooth"], between(1.0, 1.5))
 
 
+def pipe_fe_overrides(n, extra=None):
+    o = {"Solver": "FE", "FE/Fine element size": g(PIPE_D / n),
+         "FE/Coarse element size": g(PIPE_D / 2), "FE/Increments": str(10 * n),
+         "FE/Maximum Newton iterations": "40"}
+    o.update(extra or {})
+    return o
+
+
+# Mesh convergence, MPM and FE on one plot (issue 5): the smooth pipe's
+# N at w/D = 0.5 against the FE's at D/80 (twice the case's resolution).
+# The FE at D/10 is left out: its Newton fails from w/D ~ 0.2.
+def pipe_sweep_reference(ctx, quick):
+    n = 40 if quick else 80
+    r = ctx.run("pipe_nc.prm", "sweep_ref_fe_D%d" % n, pipe_fe_overrides(n))
+    return pipe_N_at(r, 0.5), "FE N_w050_smooth at D/%d" % n
+
+
+def pipe_sweep_resolutions(quick):
+    mpm = (10,) if quick else (10, 20, 40)
+    fe = (20,) if quick else (20, 40)
+    return ([("D/%d" % n, PIPE_D / n, {"solver": "MPM", "n": n}) for n in mpm] +
+            [("D/%d" % n, PIPE_D / n, {"solver": "FE", "n": n}) for n in fe])
+
+
+def pipe_sweep_error(ctx, label, prm):
+    n = prm["n"]
+    if prm["solver"] == "MPM":
+        r = ctx.run("pipe_nc.prm", "sweep_mpm_D%d" % n, pipe_overrides(n))
+    else:
+        r = ctx.run("pipe_nc.prm", "sweep_fe_D%d" % n, pipe_fe_overrides(n))
+    return abs(pipe_N_at(r, 0.5) - prm["reference"]) / prm["reference"], r
+
+
 @case("pipe_nc_fe", "FE (RITSS): on-bottom pipe into NC clay (smooth, Coulomb 0.3, "
-      "tau_max 0.9 kPa), side by side with the MPM case")
+      "tau_max 0.9 kPa), side by side with the MPM case",
+      sweep=Sweep(pipe_sweep_resolutions, pipe_sweep_error, "N_w050_smooth_error",
+                  reference=pipe_sweep_reference))
 def pipe_nc_fe(ctx):
     # full: D/40 elements (h of VERIFICATION.md); quick: D/20, the smooth
     # and tau_max interfaces (at D/10 Newton fails from w/D ~ 0.2)
@@ -506,11 +579,8 @@ def pipe_nc_fe(ctx):
                        "Contact/seabed/Maximum shear stress": "900"}))
     for key, extra in (laws[0], laws[2]) if ctx.quick else laws:
         with ctx.section(key):
-            o = {"Solver": "FE", "FE/Fine element size": g(PIPE_D / n),
-                 "FE/Coarse element size": g(PIPE_D / 2), "FE/Increments": str(10 * n),
-                 "FE/Maximum Newton iterations": "40"}
-            o.update(extra)
-            r = ctx.run("pipe_nc.prm", "%s_D%d" % (key, n), o, primary=(key == "smooth"))
+            r = ctx.run("pipe_nc.prm", "%s_D%d" % (key, n), pipe_fe_overrides(n, extra),
+                        primary=(key == "smooth"))
             for wd, name in ((0.25, "N_w025"), (0.5, "N_w050")):
                 values[(key, name)] = pipe_N_at(r, wd)
                 ctx.measure("%s_%s" % (name, key), values[(key, name)], REPORT)
