@@ -64,6 +64,12 @@ def read_csv_columns(path):
     return {h: np.array(v, dtype=float) for h, v in data.items()}
 
 
+def case_solver(name):
+    """The solver a case or sweep row runs unless it names one: the FE for
+    a `<case>_fe` case, else the MPM."""
+    return "FE" if str(name).endswith("_fe") else "MPM"
+
+
 def read_json(path):
     if not os.path.isfile(path):
         return None
