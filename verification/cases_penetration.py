@@ -339,6 +339,10 @@ WEDGE_TAN = 0.5773502691896257   # tan 30 deg
 WEDGE_WINDOW = (0.015, 0.03)
 
 
+WEDGE_A03 = {"Contact/faces/Tangential": "maximum shear",
+             "Contact/faces/Adhesion factor": "0.3"}
+
+
 def wedge_overrides(n_scale, extra=None):
     """h = 1.25e-3 m * n_scale (n_scale 2 for the quick variant)."""
     h = 1.25e-3 * n_scale
@@ -367,9 +371,7 @@ def wedge_N(run, z0=0.0):
 def wedge(ctx):
     scale = 2 if ctx.quick else 1
     ctx.resolution = "h = %g m, 0.01 m/s, density scaling 1000" % (1.25e-3 * scale)
-    for key, extra in (("smooth", {}),
-                       ("a03", {"Contact/faces/Tangential": "maximum shear",
-                                "Contact/faces/Adhesion factor": "0.3"})):
+    for key, extra in (("smooth", {}), ("a03", WEDGE_A03)):
         with ctx.section(key):
             r = ctx.run("wedge.prm", "%s_h%d" % (key, scale), wedge_overrides(scale, extra),
                         primary=(key == "smooth"))
@@ -462,10 +464,13 @@ def mpm_counterpart(ctx, mpm_case, key, fe_value):
 # the MPM's 0.04 m wedge); N is averaged over z in [0.015, 0.03] as in the
 # MPM case, where the flow is self-similar.
 
-def wedge_fe_run(ctx, key, fine, variant, extra=None, primary=False):
+WEDGE_FE_Z0 = 2 * 1.25e-3   # the FE wedge's apex starts this deep (see above)
+
+
+def wedge_fe_run(ctx, fine, variant, extra=None, primary=False):
     """One FE wedge run with elements of `fine` at the wedge; N over z in
     WEDGE_WINDOW and its oscillation."""
-    z0 = 2 * 1.25e-3
+    z0 = WEDGE_FE_Z0
     o = {"Solver": "FE", "Grid/Number of cells": "100, 130",
          "Bodies/wedge/Wedge": "0, %s, 60, 0.08" % g(0.08 - z0),
          "Time/End time": g((0.03 - z0) / 0.01),
@@ -478,15 +483,11 @@ def wedge_fe_run(ctx, key, fine, variant, extra=None, primary=False):
     return N, osc, r
 
 
-WEDGE_A03 = {"Contact/faces/Tangential": "maximum shear",
-             "Contact/faces/Adhesion factor": "0.3"}
-
-
 # Mesh convergence, MPM and FE on one plot (issue 5): the smooth wedge's N
 # against the FE's at half the finest element size of the case.
 def wedge_sweep_reference(ctx, quick):
     fine = 2.5e-3 if quick else 0.625e-3
-    N, _, _ = wedge_fe_run(ctx, "smooth", fine, "sweep_ref_fine%g" % (fine * 1e3))
+    N, _, _ = wedge_fe_run(ctx, fine, "sweep_ref_fine%g" % (fine * 1e3))
     return N, "FE N_steady_smooth at %g mm" % (fine * 1e3)
 
 
@@ -503,7 +504,7 @@ def wedge_sweep_error(ctx, label, prm):
         r = ctx.run("wedge.prm", "sweep_mpm_h%d" % s, wedge_overrides(s))
         N, _ = wedge_N(r)
     else:
-        N, _, r = wedge_fe_run(ctx, "smooth", prm["fine"],
+        N, _, r = wedge_fe_run(ctx, prm["fine"],
                                "sweep_fe_fine%g" % (prm["fine"] * 1e3))
     return abs(N - prm["reference"]) / prm["reference"], r
 
@@ -515,11 +516,11 @@ def wedge_sweep_error(ctx, label, prm):
 def wedge_fe(ctx):
     fine = 2.5e-3 if ctx.quick else 1.25e-3
     ctx.resolution = ("FE RITSS, P2 triangles %g m at the wedge to 0.01 m, the wedge 0.05 "
-                      "elements per increment, wished in place at z = %g m" % (fine, 2 * 1.25e-3))
+                      "elements per increment, wished in place at z = %g m" % (fine, WEDGE_FE_Z0))
     N = {}
     for key, extra in (("smooth", {}), ("a03", WEDGE_A03)):
         with ctx.section(key):
-            N[key], osc, r = wedge_fe_run(ctx, key, fine, "%s_fine%g" % (key, fine * 1e3),
+            N[key], osc, r = wedge_fe_run(ctx, fine, "%s_fine%g" % (key, fine * 1e3),
                                           extra, primary=(key == "smooth"))
             ctx.measure("N_steady_" + key, N[key], REPORT)
             ctx.measure("oscillation_" + key, osc, REPORT)
