@@ -4,9 +4,11 @@ the resolutions VERIFICATION.md names (h = D/40 and D/80); quick (CI)
 variants at h = D/10 check that each effect is there and of the right
 size, with tolerances that reflect that resolution."""
 
+import os
+
 from cases import Sweep, case, g
 from cases_penetration import TBAR_D, result, tbar_fe_details, tbar_fe_overrides
-from vlib import REPORT, between, lt
+from vlib import REPORT, RESULTS_DIR, between, lt
 
 RATE_FE = {"0": 9.95, "005": 12.44, "010": 14.70, "015": 16.97, "020": 19.24}
 RATE_MU = {"0": "0", "005": "0.05", "010": "0.10", "015": "0.15", "020": "0.20"}
@@ -101,7 +103,7 @@ def tbar_softening(ctx):
     ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 1000, steady over w/D %s" % (
         n, "1.5-2" if ctx.quick else "2-3")
     keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
-    N = {}
+    N, runs = {}, {}
     for k in keys:
         with ctx.section("xi" + k):
             o = tbar_grid(n, 9)
@@ -113,7 +115,12 @@ def tbar_softening(ctx):
                 o["Results/oscillation/Window"] = "-0.08, -0.06"
             else:
                 o["Output/Snapshot interval"] = "4"   # every w/D = 0.5 at 0.125 D/s
+            if k == "10":
+                # the s_u/s_u0 field at w/D = 0.5, 1, 1.5, 2 (issue 4)
+                o["Output/Snapshot interval"] = "4"
+                o["Output/Snapshot CSV"] = "true"
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
+            runs[k] = r
             N[k] = result(r, "N_steady")
             ctx.measure("N_xi" + k, N[k], fe_target(ctx, SOFT_FE[k], 0.04, k == "inf"),
                         SOFT_FE[k])
@@ -121,6 +128,33 @@ def tbar_softening(ctx):
     ctx.measure("softening_ratio_xi10", N["10"] / N["inf"],
                 between(0.2, 0.95) if ctx.quick else REPORT,
                 SOFT_FE["10"] / SOFT_FE["inf"])
+    softening_pictures(ctx, runs, n, (1.5, 2.0) if ctx.quick else (2.0, 3.0))
+
+
+def softening_pictures(ctx, runs, n, window):
+    """tbar_softening_N.png (N - w/D of every xi95 beside its FE value) and
+    tbar_softening_strength.png (s_u/s_u0 of xi95 = 10 at w/D = 0.5, 1,
+    1.5, 2) into verification/results/ (suffix _quick for the CI variant)."""
+    import plot_strength
+    tag = "tbar_softening" + ("_quick" if ctx.quick else "")
+    try:
+        series = [("xi95 = %s, h = D/%d" % ("inf" if k == "inf" else k, n),
+                   os.path.join(runs[k].outdir, "series.csv"), SOFT_FE[k])
+                  for k in SOFT_FE if k in runs]
+        png = os.path.join(RESULTS_DIR, tag + "_N.png")
+        plot_strength.plot_softening_curves(
+            series, TBAR_D, png, "T-bar in strain-softening clay (MPM, delta_rem = 0.2)",
+            "FE (VERIFICATION.md B)", window)
+        ctx.detail("N_plot", os.path.basename(png))
+        if "10" in runs:
+            png = os.path.join(RESULTS_DIR, tag + "_strength.png")
+            times = plot_strength.plot_strength_snapshots(
+                runs["10"].outdir, TBAR_D, 3000.0, 0.24, TBAR_D / n, png,
+                "s_u / s_u0 around the T-bar, xi95 = 10, h = D/%d (cell means)" % n)
+            ctx.detail("strength_plot", os.path.basename(png))
+            ctx.detail("strength_plot_times", times)
+    except Exception as e:  # noqa: BLE001 - a picture never fails a case
+        ctx.detail("plot_error", str(e))
 
 
 # ---------------------------------------------------------------------------
