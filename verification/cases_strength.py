@@ -113,11 +113,10 @@ def tbar_softening(ctx):
                 o["Time/End time"] = "16"
                 o["Results/N_steady/Window"] = "-0.08, -0.06"
                 o["Results/oscillation/Window"] = "-0.08, -0.06"
-            else:
+            if not ctx.quick or k == "10":
                 o["Output/Snapshot interval"] = "4"   # every w/D = 0.5 at 0.125 D/s
             if k == "10":
-                # the s_u/s_u0 field at w/D = 0.5, 1, 1.5, 2 (issue 4)
-                o["Output/Snapshot interval"] = "4"
+                # CSV snapshots for the s_u/s_u0 field at w/D = 0.5, 1, 1.5, 2
                 o["Output/Snapshot CSV"] = "true"
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             runs[k] = r
@@ -138,7 +137,7 @@ def softening_pictures(ctx, runs, n, window):
     import plot_strength
     tag = "tbar_softening" + ("_quick" if ctx.quick else "")
     try:
-        series = [("xi95 = %s, h = D/%d" % ("inf" if k == "inf" else k, n),
+        series = [("xi95 = %s, h = D/%d" % (k, n),
                    os.path.join(runs[k].outdir, "series.csv"), SOFT_FE[k])
                   for k in SOFT_FE if k in runs]
         png = os.path.join(RESULTS_DIR, tag + "_N.png")
