@@ -282,7 +282,8 @@ def tbar_fe_overrides(n, extra=None):
 
 def tbar_fe_details(ctx, r, suffix=""):
     for k in ("dofs", "cells", "steps", "increment_cuts", "newton_iterations", "remeshes",
-              "worst_quality", "worst_mapping_reaction_change"):
+              "worst_quality", "worst_mapping_reaction_change",
+              "mean_mapping_softening_loss_change"):
         ctx.detail(k + suffix, r.summary.get(k))
     ctx.detail("wall_seconds" + suffix, r.wall_seconds)
 

@@ -155,13 +155,35 @@ class RunResult:
 
 
 class Solver:
-    def __init__(self, binary=None, timeout=None, verbose=False):
+    def __init__(self, binary=None, timeout=None, verbose=False,
+                 dry_run=False, resume=False):
         if binary is None:
             binary = os.environ.get("GEOMPM_BIN",
                                     os.path.join(ROOT, "build", "geompm"))
         self.binary = os.path.abspath(binary)
         self.timeout = timeout
         self.verbose = verbose
+        # dry_run: write each run's command.txt and print it, run nothing
+        # (a long case's variants can then run side by side, and
+        # resume collects them); resume: reuse a completed run of the same
+        # command made since the binary and the parameter file last changed
+        self.dry_run = dry_run
+        self.resume = resume
+
+    def _reusable(self, outdir, command_line, prm_path):
+        summary_path = os.path.join(outdir, "summary.json")
+        try:
+            with open(os.path.join(outdir, "command.txt")) as f:
+                if f.read().strip() != command_line:
+                    return None
+            t = os.path.getmtime(summary_path)
+            if t < os.path.getmtime(self.binary) or \
+                    t < os.path.getmtime(prm_path):
+                return None
+        except OSError:
+            return None
+        summary = read_json(summary_path) or {}
+        return summary if summary.get("status") == "completed" else None
 
     def run(self, prm, outdir, overrides=None, label=None):
         """Run prm/<prm> into outdir (emptied first) with -s overrides.
@@ -171,13 +193,6 @@ class Solver:
         why."""
         prm_path = prm if os.path.isabs(prm) else os.path.join(PRM_DIR, prm)
         res = RunResult(label or os.path.basename(outdir), outdir)
-        # empty the folder of old output files (sub-folders, which hold
-        # other variants of the case, stay)
-        os.makedirs(outdir, exist_ok=True)
-        for name in os.listdir(outdir):
-            path = os.path.join(outdir, name)
-            if os.path.isfile(path) or os.path.islink(path):
-                os.remove(path)
         items = overrides.items() if isinstance(overrides, dict) else \
             (overrides or [])
         cmd = [self.binary, prm_path, "-o", outdir]
@@ -187,12 +202,33 @@ class Solver:
         if os.environ.get("GEOMPM_THREADS"):
             cmd += ["-s", "MPM/Threads=%d" % int(os.environ["GEOMPM_THREADS"])]
         res.command = cmd
+        command_line = " ".join(_quote(c) for c in cmd)
+        if self.resume:
+            summary = self._reusable(outdir, command_line, prm_path)
+            if summary is not None:
+                if self.verbose:
+                    print("    (reused: %s)" % os.path.relpath(outdir, ROOT),
+                          flush=True)
+                res.returncode = 0
+                res.summary = summary
+                return res
+        # empty the folder of old output files (sub-folders, which hold
+        # other variants of the case, stay)
+        os.makedirs(outdir, exist_ok=True)
+        for name in os.listdir(outdir):
+            path = os.path.join(outdir, name)
+            if os.path.isfile(path) or os.path.islink(path):
+                os.remove(path)
         with open(os.path.join(outdir, "command.txt"), "w") as f:
-            f.write(" ".join(_quote(c) for c in cmd) + "\n")
-        if self.verbose:
+            f.write(command_line + "\n")
+        if self.verbose or self.dry_run:
             print("    $ " + " ".join(_quote(os.path.relpath(c, ROOT)
                                              if c.startswith(ROOT) else c)
                                       for c in cmd), flush=True)
+        if self.dry_run:
+            res.returncode = -1
+            res.message = "dry run"
+            return res
         if not os.path.isfile(self.binary) or \
                 not os.access(self.binary, os.X_OK):
             res.returncode = -1

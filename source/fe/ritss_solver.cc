@@ -149,10 +149,14 @@ namespace geompm
     double min_quality() const;
     /// Area-weighted mean pressure -tr(sigma)/3 over the soil, and its area.
     std::pair<double, double> mean_pressure() const;
+    /// The strength that softening has taken from the soil,
+    /// integral of s_u0 R (1 - D(xi)) dA (N/m per unit thickness).
+    double softening_loss() const;
     /// Re-meshes the deformed domain and maps the state onto it; returns
     /// the relative change of the vertical reaction that the mapping alone
-    /// causes.
-    double remesh(unsigned &cells_after, double &quality_after);
+    /// causes, and in @p loss_change the relative change of
+    /// softening_loss() (the mapping's diffusion of xi shows there).
+    double remesh(unsigned &cells_after, double &quality_after, double &loss_change);
     std::array<double, 2> stress_reaction();
     void write_vtu(const std::string &file) const;
   };
@@ -707,7 +711,26 @@ namespace geompm
     return r;
   }
 
-  double RitssSolver::Impl::remesh(unsigned &cells_after, double &quality_after)
+  double RitssSolver::Impl::softening_loss() const
+  {
+    // 3-point Gauss on straight-sided triangles: equal weights, area / 3
+    const unsigned nq   = quadrature.size();
+    double         loss = 0;
+    unsigned       c    = 0;
+    for (const auto &cell : tria.active_cell_iterators())
+      {
+        const double w = cell->measure() / nq;
+        for (unsigned q = 0; q < nq; ++q)
+          {
+            const auto &s = state[c * nq + q];
+            loss += w * s[s_su0] * law.rate_factor(s[s_rate]) * (1 - law.softening_factor(s[s_xi]));
+          }
+        ++c;
+      }
+    return loss;
+  }
+
+  double RitssSolver::Impl::remesh(unsigned &cells_after, double &quality_after, double &loss_change)
   {
     // old mesh, its Gauss-point state recovered at the vertices: each
     // cell's linear field through its 3 Gauss points evaluated at its
@@ -718,6 +741,7 @@ namespace geompm
     for (const auto &cell : tria.active_cell_iterators())
       old_cells.push_back({{cell->vertex_index(0), cell->vertex_index(1), cell->vertex_index(2)}});
     const auto       before   = stress_reaction();
+    const double     loss_before = softening_loss();
     const unsigned   nq       = quadrature.size();
     FullMatrix<double> A(3, 3), Ainv(3, 3);
     for (unsigned q = 0; q < nq; ++q)
@@ -899,6 +923,7 @@ namespace geompm
       }
     commit(); // zero increment: cell strengths of the mapped state
     const auto after = stress_reaction();
+    loss_change      = loss_before > 0 ? (softening_loss() - loss_before) / loss_before : 0;
     cells_after      = tria.n_active_cells();
     quality_after    = min_quality();
     return std::abs(before[1]) > 0 ? (after[1] - before[1]) / std::abs(before[1]) : 0;
@@ -979,7 +1004,7 @@ namespace geompm
     series.open(dir + "/series.csv", cols);
     std::ofstream remeshes(dir + "/remeshes.csv");
     remeshes << "step,time,cells_before,min_quality_before,cells_after,min_quality_after,"
-                "mapping_reaction_change\n";
+                "mapping_reaction_change,mapping_softening_loss_change\n";
     std::vector<std::vector<double>> rows;
     auto write_row = [&](const double t, const unsigned step, const unsigned its, const double ux,
                          const double uy) {
@@ -1006,7 +1031,7 @@ namespace geompm
     LinearSolver linear(scene.fe.linear_solver, scene.fe.krylov_tolerance);
     std::array<double, 2> ux{{0, 0}};
     unsigned    n_remesh      = 0;
-    double      worst_quality = 1, worst_mapping = 0;
+    double      worst_quality = 1, worst_mapping = 0, mapping_loss_growth = 0;
     auto        last_progress = clock::now();
     double         assemble_seconds = 0, solve_seconds = 0, remesh_seconds = 0;
     unsigned       factorisations = 0;
@@ -1149,13 +1174,15 @@ namespace geompm
             unsigned       cells_after  = 0;
             double         q_after      = 0;
             const auto     r0           = clock::now();
-            const double   change       = I.remesh(cells_after, q_after);
+            double         loss_change  = 0;
+            const double   change       = I.remesh(cells_after, q_after, loss_change);
             remesh_seconds += std::chrono::duration<double>(clock::now() - r0).count();
             last_h = 0; // the predictor's dofs are gone
             ++n_remesh;
             worst_mapping = std::max(worst_mapping, std::abs(change));
             remeshes << L.steps << ',' << t << ',' << cells_before << ',' << quality << ','
-                     << cells_after << ',' << q_after << ',' << change << '\n';
+                     << cells_after << ',' << q_after << ',' << change << ',' << loss_change << '\n';
+            mapping_loss_growth += loss_change;
           }
         I.start_increment();
         if (scene.output.progress_interval > 0 &&
@@ -1193,6 +1220,7 @@ namespace geompm
       .add("remesh_seconds", remesh_seconds)
       .add("worst_quality", worst_quality)
       .add("worst_mapping_reaction_change", worst_mapping)
+      .add("mean_mapping_softening_loss_change", n_remesh > 0 ? mapping_loss_growth / n_remesh : 0.)
       .add("element", "P2 triangle (FE_SimplexP(2)), 3-point Gauss; RITSS remeshing (gmsh)");
     JsonObject r;
     for (const auto &spec : scene.results)

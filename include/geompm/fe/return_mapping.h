@@ -56,9 +56,11 @@ namespace geompm
         cell_force(i) += (sigma * B[i]) * JxW;
         if (with_matrix)
           {
-            const dealii::SymmetricTensor<2, 3> DB = D * B[i];
+            // K_ij = B_i : D : B_j (D need not be major-symmetric: a
+            // sub-stepped return's tangent is not)
+            const dealii::SymmetricTensor<2, 3> BD = B[i] * D;
             for (unsigned j = 0; j < nd; ++j)
-              cell_matrix(i, j) += (DB * B[j]) * JxW;
+              cell_matrix(i, j) += (BD * B[j]) * JxW;
           }
       }
   }
