@@ -179,12 +179,14 @@ def softening_pictures(ctx, runs, n, window):
 # of VERIFICATION.md is itself a RITSS result; the targets are 2 % (rate)
 # and 3 % (softening) of it. Quick (CI) variants: h = D/10, short runs.
 
-def fe_strength_run(ctx, prm, variant, n, law, w_over_d, window, primary=False):
+def fe_strength_run(ctx, prm, variant, n, law, w_over_d, window, primary=False,
+                    per_element=20):
     """N_steady of an FE T-bar run at D/n to w/D = w_over_d with N averaged
-    over w/D in window; law holds the material overrides."""
+    over w/D in window, per_element increments per element size of
+    penetration; law holds the material overrides."""
     speed = 0.5 if prm == "tbar_rate.prm" else 0.125      # D/s
     o = tbar_fe_overrides(n, law)
-    o["FE/Increments"] = str(int(round(20 * n * w_over_d)))
+    o["FE/Increments"] = str(int(round(per_element * n * w_over_d)))
     o["Time/End time"] = g(w_over_d / speed)
     w = "%s, %s" % (g(-window[1] * TBAR_D), g(-window[0] * TBAR_D))
     o["Results/N_steady/Window"] = w
@@ -194,9 +196,9 @@ def fe_strength_run(ctx, prm, variant, n, law, w_over_d, window, primary=False):
     return result(r, "N_steady")
 
 
-def fe_strength_resolution(n, window):
-    return ("FE RITSS, P2 triangles D/%d at the bar to D/4, 0.05 elements per increment, "
-            "re-mesh every 10, N over w/D in [%g, %g]" % (n, *window))
+def fe_strength_resolution(n, window, per_element=20):
+    return ("FE RITSS, P2 triangles D/%d at the bar to D/4, %g elements per increment, "
+            "re-mesh every 10, N over w/D in [%g, %g]" % (n, 1 / per_element, *window))
 
 
 @case("tbar_rate_fe", "FE (RITSS): T-bar in rate-dependent clay, log law mu = 0 ... 0.2, "
@@ -229,15 +231,21 @@ def tbar_softening_fe(ctx):
     # full: D/20 to w/D = 3, N over [2, 3] as the MPM case; quick: D/10 to
     # w/D = 1, N over [0.8, 1.0], xi95 = 10 only (the intact bar is
     # tbar_rate_fe's mu = 0)
+    # Increments: the softened N rises as they shrink (xi95 = 25 at D/20:
+    # 7.863, 7.944, 8.010 with 10, 20, 40 per element size of penetration;
+    # theory 9.8), so the full case takes 40 (0.025 elements each); the
+    # quick one keeps 20
     n, w_end, window = (10, 1.0, (0.8, 1.0)) if ctx.quick else (20, 3.0, (2.0, 3.0))
-    ctx.resolution = fe_strength_resolution(n, window)
+    per_element = 20 if ctx.quick else 40
+    ctx.resolution = fe_strength_resolution(n, window, per_element)
     keys = ("10",) if ctx.quick else tuple(SOFT_FE)
     N = {}
     for k in keys:
         with ctx.section("xi" + k):
             N[k] = fe_strength_run(ctx, "tbar_softening.prm", "xi%s_D%d" % (k, n), n,
                                    {"Materials/clay/Softening ductility xi95": k},
-                                   w_end, window, primary=(k == keys[0]))
+                                   w_end, window, primary=(k == keys[0]),
+                                   per_element=per_element)
             ctx.measure("N_xi" + k, N[k],
                         REPORT if ctx.quick else between(SOFT_FE[k] * 0.97, SOFT_FE[k] * 1.03),
                         SOFT_FE[k])
