@@ -1031,7 +1031,7 @@ namespace geompm
     LinearSolver linear(scene.fe.linear_solver, scene.fe.krylov_tolerance);
     std::array<double, 2> ux{{0, 0}};
     unsigned    n_remesh      = 0;
-    double      worst_quality = 1, worst_mapping = 0, mapping_loss_growth = 0;
+    double      worst_quality = 1, worst_mapping = 0, mapping_loss_change_sum = 0;
     auto        last_progress = clock::now();
     double         assemble_seconds = 0, solve_seconds = 0, remesh_seconds = 0;
     unsigned       factorisations = 0;
@@ -1182,7 +1182,7 @@ namespace geompm
             worst_mapping = std::max(worst_mapping, std::abs(change));
             remeshes << L.steps << ',' << t << ',' << cells_before << ',' << quality << ','
                      << cells_after << ',' << q_after << ',' << change << ',' << loss_change << '\n';
-            mapping_loss_growth += loss_change;
+            mapping_loss_change_sum += loss_change;
           }
         I.start_increment();
         if (scene.output.progress_interval > 0 &&
@@ -1220,7 +1220,7 @@ namespace geompm
       .add("remesh_seconds", remesh_seconds)
       .add("worst_quality", worst_quality)
       .add("worst_mapping_reaction_change", worst_mapping)
-      .add("mean_mapping_softening_loss_change", n_remesh > 0 ? mapping_loss_growth / n_remesh : 0.)
+      .add("mean_mapping_softening_loss_change", n_remesh > 0 ? mapping_loss_change_sum / n_remesh : 0.)
       .add("element", "P2 triangle (FE_SimplexP(2)), 3-point Gauss; RITSS remeshing (gmsh)");
     JsonObject r;
     for (const auto &spec : scene.results)

@@ -56,8 +56,8 @@ namespace geompm
         cell_force(i) += (sigma * B[i]) * JxW;
         if (with_matrix)
           {
-            // K_ij = B_i : D : B_j (D need not be major-symmetric: a
-            // sub-stepped return's tangent is not)
+            // K_ij = B_i : D : B_j (the order matters for a D without
+            // major symmetry; the radial return's D has it)
             const dealii::SymmetricTensor<2, 3> BD = B[i] * D;
             for (unsigned j = 0; j < nd; ++j)
               cell_matrix(i, j) += (BD * B[j]) * JxW;
