@@ -149,6 +149,11 @@ namespace geompm
     double min_quality() const;
     /// Area-weighted mean pressure -tr(sigma)/3 over the soil, and its area.
     std::pair<double, double> mean_pressure() const;
+    /// Operative strength s_u0 R(rate) D(xi) of a Gauss point's state (SPEC 4).
+    double strength(const std::array<double, n_state> &s) const
+    {
+      return s[s_su0] * law.rate_factor(s[s_rate]) * law.softening_factor(s[s_xi]);
+    }
     /// The strength that softening has taken from the soil,
     /// integral of s_u0 R (1 - D(xi)) dA (N/m per unit thickness).
     double softening_loss() const;
@@ -483,8 +488,7 @@ namespace geompm
             // moduli: G(z) = G s_u0(z)/s_um when the modulus follows the strength
             const double scale = material.modulus_follows_strength ? s0[s_su0] / law.s_um : 1.;
             const double G = G0 * scale, K = K0 * scale;
-            const double su =
-              s0[s_su0] * law.rate_factor(s0[s_rate]) * law.softening_factor(s0[s_xi]);
+            const double su = strength(s0);
             // Jaumann rotation of the converged stress by the increment's spin
             SymmetricTensor<2, 3> sigma;
             sigma[0][0]     = s0[s_xx];
@@ -639,7 +643,7 @@ namespace geompm
         for (unsigned q = 0; q < nq; ++q)
           {
             const auto &st = state[c * nq + q];
-            s += st[s_su0] * law.rate_factor(st[s_rate]) * law.softening_factor(st[s_xi]);
+            s += strength(st);
           }
         cell_strength[c] = s / nq;
       }
@@ -713,19 +717,19 @@ namespace geompm
 
   double RitssSolver::Impl::softening_loss() const
   {
+    if (!law.needs_softening())
+      return 0;
     // 3-point Gauss on straight-sided triangles: equal weights, area / 3
     const unsigned nq   = quadrature.size();
     double         loss = 0;
-    unsigned       c    = 0;
     for (const auto &cell : tria.active_cell_iterators())
       {
         const double w = cell->measure() / nq;
         for (unsigned q = 0; q < nq; ++q)
           {
-            const auto &s = state[c * nq + q];
+            const auto &s = state[cell->active_cell_index() * nq + q];
             loss += w * s[s_su0] * law.rate_factor(s[s_rate]) * (1 - law.softening_factor(s[s_xi]));
           }
-        ++c;
       }
     return loss;
   }
@@ -885,7 +889,7 @@ namespace geompm
         st[s_rate] = std::max(0., st[s_rate]);
         // the recovery extrapolates to the vertices, which can leave a
         // mapped stress outside the yield surface: return it radially
-        const double su = st[s_su0] * law.rate_factor(st[s_rate]) * law.softening_factor(st[s_xi]);
+        const double su = strength(st);
         const double p  = (st[s_xx] + st[s_yy] + st[s_zz]) / 3;
         const double dx = st[s_xx] - p, dy = st[s_yy] - p, dz = st[s_zz] - p;
         const double q  = std::sqrt(0.5 * (dx * dx + dy * dy + dz * dz) + st[s_xy] * st[s_xy]);
@@ -943,7 +947,7 @@ namespace geompm
           fields[1][c] += s[s_yy] / nq;
           fields[2][c] += s[s_zz] / nq;
           fields[3][c] += s[s_xy] / nq;
-          fields[4][c] += s[s_su0] * law.rate_factor(s[s_rate]) * law.softening_factor(s[s_xi]) / nq;
+          fields[4][c] += strength(s) / nq;
           fields[5][c] += s[s_xi] / nq;
           fields[6][c] += s[s_rate] / nq;
         }
