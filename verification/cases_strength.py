@@ -10,6 +10,8 @@ from cases import Sweep, case, g
 from cases_penetration import TBAR_D, result, tbar_fe_details, tbar_fe_overrides
 from vlib import REPORT, RESULTS_DIR, between, lt
 
+NAN = float("nan")
+
 RATE_FE = {"0": 9.95, "005": 12.44, "010": 14.70, "015": 16.97, "020": 19.24}
 RATE_MU = {"0": "0", "005": "0.05", "010": "0.10", "015": "0.15", "020": "0.20"}
 RATE_REF_MPM = {"0": 10.30, "005": 12.81, "010": 15.31, "015": 17.65, "020": 20.12}
@@ -66,7 +68,9 @@ def tbar_rate(ctx):
             N[k] = rate_run(ctx, n, RATE_MU[k], "mu%s_D%d" % (k, n), primary=(k == "0"))
             ctx.measure("N_mu" + k, N[k], fe_target(ctx, RATE_FE[k], 0.03, k == "0"),
                         RATE_FE[k])
-    ctx.measure("rate_gain_mu020", N["020"] / N["0"],
+    # N.get: a failed (or dry) run leaves its key out; the case goes on
+    # with its other parts
+    ctx.measure("rate_gain_mu020", N.get("020", NAN) / N.get("0", NAN),
                 between(1.5, 2.3) if ctx.quick else REPORT,
                 RATE_FE["020"] / RATE_FE["0"])
     # interface: tau_max = alpha x the soil's initial s_u0 (a fixed limiting
@@ -76,7 +80,7 @@ def tbar_rate(ctx):
         ctx.measure("N_mu020_initial_interface",
                     rate_run(ctx, n, "0.20", "mu020_initial_D%d" % n,
                              {"Contact/bar/Interface strength": "initial"}),
-                    lt(N["020"]), RATE_FE["020"])
+                    lt(N.get("020", NAN)), RATE_FE["020"])
     # the reference's definitions? With the tensorial shear rate
     # (eps1 - eps3)/2 instead of SPEC 4's eps1 - eps3 (for the log law the
     # same run as gamma_ref = 6e-6 /s) and tau_max = alpha s_u0 the rate
@@ -105,7 +109,7 @@ def tbar_rate(ctx):
             with ctx.section("Nt%d" % steps):
                 Nt[steps] = rate_run(ctx, n, "0.20", "Nt%d_D%d" % (steps, n),
                                      {"Materials/clay/Rate window steps": str(steps)})
-        Nt[200] = N["020"]
+        Nt[200] = N.get("020", NAN)
         spread = (max(Nt.values()) - min(Nt.values())) / Nt[200]
         for steps in sorted(Nt):
             ctx.measure("N_mu020_Nt%d" % steps, Nt[steps], REPORT)
@@ -139,7 +143,7 @@ def tbar_softening(ctx):
             ctx.measure("N_xi" + k, N[k], fe_target(ctx, SOFT_FE[k], 0.04, k == "inf"),
                         SOFT_FE[k])
     # softening must lower the resistance towards (not below) remoulded flow
-    ctx.measure("softening_ratio_xi10", N["10"] / N["inf"],
+    ctx.measure("softening_ratio_xi10", N.get("10", NAN) / N.get("inf", NAN),
                 between(0.2, 0.95) if ctx.quick else REPORT,
                 SOFT_FE["10"] / SOFT_FE["inf"])
     softening_pictures(ctx, runs, n, (1.5, 2.0) if ctx.quick else (2.0, 3.0))
@@ -221,7 +225,9 @@ def tbar_rate_fe(ctx):
             ctx.measure("N_mu" + k, N[k],
                         between(RATE_FE[k] * (1 - tol), RATE_FE[k] * (1 + tol)) if tol else REPORT,
                         RATE_FE[k])
-    ctx.measure("rate_gain_mu020", N["020"] / N["0"],
+    # N.get: a failed (or dry) run leaves its key out; the case goes on
+    # with its other parts
+    ctx.measure("rate_gain_mu020", N.get("020", NAN) / N.get("0", NAN),
                 between(1.5, 2.3) if ctx.quick else REPORT, RATE_FE["020"] / RATE_FE["0"])
 
 
@@ -251,5 +257,5 @@ def tbar_softening_fe(ctx):
                         SOFT_FE[k])
     # softening lowers the resistance towards (not below) remoulded flow
     intact = N.get("inf", SOFT_FE["inf"])
-    ctx.measure("softening_ratio_xi10", N["10"] / intact,
+    ctx.measure("softening_ratio_xi10", N.get("10", NAN) / intact,
                 between(0.2, 0.95) if ctx.quick else REPORT, SOFT_FE["10"] / SOFT_FE["inf"])
