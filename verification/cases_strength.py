@@ -24,6 +24,27 @@ def tbar_grid(n, depth_d):
             "Grid/Cell size": g(TBAR_D / n)}
 
 
+def graded_soil(width, top, deepest_centre, stress):
+    """Overrides that seed the T-bar's soil rectangle [0, width] x [0, top]
+    (half model, the bar on x = 0) as two bodies of the same clay, so one
+    continuum: 2 x 2 points per cell where the soil flows (x <= 2D, from 2D
+    below the bar's deepest centre up to the surface) and in a strip of
+    D/10 under the surface (the face that carries the surcharge), 1 point
+    per cell in the elastic far field. About half the points of the uniform
+    2 x 2 seeding, with N within 0.15 % of it at D/10 and D/20 (theory 9.4).
+    The edges lie on cell edges at h = D/10 ... D/80."""
+    x1, y0, ys = 2 * TBAR_D, deepest_centre - 2 * TBAR_D, top - TBAR_D / 10
+    fine = [(0, y0), (x1, y0), (x1, ys), (width, ys), (width, top), (0, top)]
+    far = [(0, 0), (width, 0), (width, ys), (x1, ys), (x1, y0), (0, y0)]
+    vertices = lambda pts: "; ".join("%.9g, %.9g" % p for p in pts)
+    return {"Bodies/Names": "soil, farfield, tbar",
+            "Bodies/soil/Shape": "polygon", "Bodies/soil/Vertices": vertices(fine),
+            "Bodies/farfield/Material": "clay", "Bodies/farfield/Shape": "polygon",
+            "Bodies/farfield/Vertices": vertices(far),
+            "Bodies/farfield/Points per cell": "1",
+            "Bodies/farfield/Initial stress": stress}
+
+
 def fe_target(ctx, fe, tolerance, reference_law):
     """Full: within the tolerance of FE. Quick (h = D/10): the reference
     law (no rate effect, no softening) within 8 % of FE (the reference MPM
@@ -119,21 +140,34 @@ def tbar_rate(ctx):
 @case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)")
 def tbar_softening(ctx):
     n = 10 if ctx.quick else 80
-    ctx.resolution = "h = D/%d, 0.125 D/s, density scaling 1000, steady over w/D %s" % (
-        n, "1.5-2" if ctx.quick else "2-3")
+    # speed (issue 4: at most 4 h per full case on 2 cores): graded points
+    # (half the points, N within 0.15 %) and, in the full case, 0.25 D/s
+    # (J = 0.020; N within +0.3 / -0.2 % of 0.125 D/s at D/20, theory 9.4);
+    # the quick case keeps 0.125 D/s, the rate of that check
+    speed = 0.125 if ctx.quick else 0.25  # D/s
+    ctx.resolution = ("h = D/%d, %g D/s, graded points (2 x 2 per cell within 2D of the "
+                      "bar's path, 1 beyond), density scaling 1000, steady over w/D %s" % (
+                          n, speed, "1.5-2" if ctx.quick else "2-3"))
     keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
     N, runs = {}, {}
     for k in keys:
         with ctx.section("xi" + k):
             o = tbar_grid(n, 9)
+            # soil 0.2 x 0.36 m, the bar from 0.24 down to 0.12 (w/D = 3)
+            o.update(graded_soil(0.2, 0.36, 0.12, "-14400, -14400, 0, -14400"))
             o["Materials/clay/Softening ductility xi95"] = k
             if ctx.quick:
                 # CI: to w/D = 2, steady over w/D in [1.5, 2] (half the run time)
                 o["Time/End time"] = "16"
                 o["Results/N_steady/Window"] = "-0.08, -0.06"
                 o["Results/oscillation/Window"] = "-0.08, -0.06"
+            else:
+                o["Bodies/tbar/Velocity function"] = "0; -%s" % g(speed * TBAR_D)
+                o["Time/End time"] = g(3 / speed)
+                o["Output/Series interval"] = g(0.06 * 0.125 / speed)
             if not ctx.quick or k == "10":
-                o["Output/Snapshot interval"] = "4"   # every w/D = 0.5 at 0.125 D/s
+                # every w/D = 0.5
+                o["Output/Snapshot interval"] = g(0.5 / speed)
             if k == "10":
                 # CSV snapshots for the s_u/s_u0 field at w/D = 0.5, 1, 1.5, 2
                 o["Output/Snapshot CSV"] = "true"
