@@ -173,6 +173,56 @@ TEST(Solver, SurchargeLoadsTheBodyFace)
   EXPECT_GT(solver.totals().external_work, 0.);
 }
 
+// Graded seeding (theory 9.4): a column split into two bodies of the same
+// material, 2 x 2 points per cell above and 1 per cell below, is one
+// continuum: the surcharge on the upper body reaches the lower body's
+// points unchanged (were the bodies separate fields, the lower one would
+// carry nothing), and the masses are those of the two areas.
+TEST(Solver, BodiesOfOneMaterialWithDifferentPointsPerCellAreOneContinuum)
+{
+  Scene s           = block_scene(1e6, 1000, 0);
+  s.grid.n_cells    = {{4, 12}};
+  s.grid.boundary   = {{BoundaryType::slip, BoundaryType::slip, BoundaryType::fixed,
+                        BoundaryType::free}};
+  BodySpec upper    = s.bodies[0], lower = s.bodies[0];
+  upper.name        = "upper";
+  upper.outline     = {{{0, 0.5}}, {{0.4, 0.5}}, {{0.4, 1.0}}, {{0, 1.0}}};
+  upper.points_per_cell = 2;
+  lower.name        = "lower";
+  lower.outline     = {{{0, 0}}, {{0.4, 0}}, {{0.4, 0.5}}, {{0, 0.5}}};
+  lower.points_per_cell = 1;
+  s.bodies          = {upper, lower};
+  s.surcharge.body     = 0;
+  s.surcharge.face     = Face::top;
+  s.surcharge.pressure = 1e4;
+  s.mpm.flip_fraction  = 0;
+  s.time.end_time      = 100;
+  MpmSolver solver(s);
+  solver.initialise();
+  const auto &P = solver.points();
+  // 4 x 5 cells of 2 x 2 points above, 4 x 5 cells of 1 point below
+  ASSERT_EQ(P.size(), 80u + 20u);
+  double mass[2] = {0, 0};
+  for (std::size_t i = 0; i < P.size(); ++i)
+    mass[P.body[i]] += P.mass[i];
+  EXPECT_NEAR(mass[0], 1000 * 0.4 * 0.5, 1e-9);
+  EXPECT_NEAR(mass[1], 1000 * 0.4 * 0.5, 1e-9);
+  for (int k = 0; k < 3000; ++k)
+    solver.advance();
+  double   mean[2] = {0, 0};
+  unsigned n[2]    = {0, 0};
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (P.y[i] < 0.8)
+      {
+        mean[P.body[i]] += P.syy[i];
+        ++n[P.body[i]];
+      }
+  ASSERT_GT(n[0], 0u);
+  ASSERT_EQ(n[1], 20u);
+  EXPECT_NEAR(mean[0] / n[0], -1e4, 0.005e4);
+  EXPECT_NEAR(mean[1] / n[1], -1e4, 0.005e4);
+}
+
 // G(z) = G s_u0(z)/s_um: the time step follows the stiffest (deepest) point.
 TEST(Solver, ModulusFollowingStrengthSetsTheTimeStep)
 {
