@@ -65,7 +65,20 @@ def rate_sweep_error(ctx, label, prm):
     o = tbar_grid(n, 7)
     o["Materials/clay/Rate parameter mu"] = "0.20"
     r = ctx.run("tbar_rate.prm", "sweep_mu020_D%d" % n, o)
-    return abs(result(r, "N_steady") - RATE_FE["020"]) / RATE_FE["020"], r
+    return abs(steady_n(r) - RATE_FE["020"]) / RATE_FE["020"], r
+
+
+def steady_n(run):
+    """N_steady of an MPM T-bar run. A T-bar keeps all its soil: points
+    that left through the free top face mean a run that went unstable
+    without a non-finite value (D/40 at density scaling 100: theory 5), so
+    its N is no result (an error of the case, not a value)."""
+    lost = result(run, "final_mass_out")
+    if lost > 0:
+        raise RuntimeError("%s: %.3g kg of soil left the grid through its free face "
+                           "(unstable run); N = %.4g is not a result"
+                           % (run.label, lost, result(run, "N_steady")))
+    return result(run, "N_steady")
 
 
 def rate_run(ctx, n, mu, variant, extra=None, primary=False):
@@ -74,7 +87,7 @@ def rate_run(ctx, n, mu, variant, extra=None, primary=False):
     o = tbar_grid(n, 7)
     o["Materials/clay/Rate parameter mu"] = mu
     o.update(extra or {})
-    return result(ctx.run("tbar_rate.prm", variant, o, primary=primary), "N_steady")
+    return steady_n(ctx.run("tbar_rate.prm", variant, o, primary=primary))
 
 
 @case("tbar_rate", "T-bar in rate-dependent clay, log law mu = 0 ... 0.2 (FE table)",
@@ -173,7 +186,7 @@ def tbar_softening(ctx):
                 o["Output/Snapshot CSV"] = "true"
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             runs[k] = r
-            N[k] = result(r, "N_steady")
+            N[k] = steady_n(r)
             ctx.measure("N_xi" + k, N[k], fe_target(ctx, SOFT_FE[k], 0.04, k == "inf"),
                         SOFT_FE[k])
     # softening must lower the resistance towards (not below) remoulded flow
