@@ -139,21 +139,33 @@ TEST(Solver, NonFiniteStateStopsWithStepPointAndQuantity)
     }
 }
 
+namespace
+{
+  /// A weightless elastic column on a 0.4 m x 1.2 m grid, slip sides,
+  /// fixed base, 10 kPa on the top face of body 0; PIC (FLIP fraction 0)
+  /// damps the loading wave. The caller sets the bodies' outlines.
+  Scene surcharged_column()
+  {
+    Scene s              = block_scene(1e6, 1000, 0);
+    s.grid.n_cells       = {{4, 12}};
+    s.grid.boundary      = {{BoundaryType::slip, BoundaryType::slip, BoundaryType::fixed,
+                             BoundaryType::free}};
+    s.surcharge.body     = 0;
+    s.surcharge.face     = Face::top;
+    s.surcharge.pressure = 1e4;
+    s.mpm.flip_fraction  = 0;
+    s.time.end_time      = 100;
+    return s;
+  }
+} // namespace
+
 TEST(Solver, SurchargeLoadsTheBodyFace)
 {
   // Weightless elastic block, slip sides, fixed base, 10 kPa on its top
   // face; PIC (FLIP fraction 0) damps the loading wave. At rest the
   // vertical stress is the surcharge everywhere below the loaded row.
-  Scene s           = block_scene(1e6, 1000, 0);
-  s.grid.n_cells    = {{4, 12}};
-  s.grid.boundary   = {{BoundaryType::slip, BoundaryType::slip, BoundaryType::fixed,
-                        BoundaryType::free}};
+  Scene s = surcharged_column();
   s.bodies[0].outline = {{{0, 0}}, {{0.4, 0}}, {{0.4, 1.0}}, {{0, 1.0}}};
-  s.surcharge.body     = 0;
-  s.surcharge.face     = Face::top;
-  s.surcharge.pressure = 1e4;
-  s.mpm.flip_fraction  = 0;
-  s.time.end_time      = 100;
   MpmSolver solver(s);
   solver.initialise();
   for (int k = 0; k < 3000; ++k)
@@ -180,23 +192,15 @@ TEST(Solver, SurchargeLoadsTheBodyFace)
 // carry nothing), and the masses are those of the two areas.
 TEST(Solver, BodiesOfOneMaterialWithDifferentPointsPerCellAreOneContinuum)
 {
-  Scene s           = block_scene(1e6, 1000, 0);
-  s.grid.n_cells    = {{4, 12}};
-  s.grid.boundary   = {{BoundaryType::slip, BoundaryType::slip, BoundaryType::fixed,
-                        BoundaryType::free}};
-  BodySpec upper    = s.bodies[0], lower = s.bodies[0];
+  Scene    s     = surcharged_column();
+  BodySpec upper = s.bodies[0], lower = s.bodies[0];
   upper.name        = "upper";
   upper.outline     = {{{0, 0.5}}, {{0.4, 0.5}}, {{0.4, 1.0}}, {{0, 1.0}}};
   upper.points_per_cell = 2;
   lower.name        = "lower";
   lower.outline     = {{{0, 0}}, {{0.4, 0}}, {{0.4, 0.5}}, {{0, 0.5}}};
   lower.points_per_cell = 1;
-  s.bodies          = {upper, lower};
-  s.surcharge.body     = 0;
-  s.surcharge.face     = Face::top;
-  s.surcharge.pressure = 1e4;
-  s.mpm.flip_fraction  = 0;
-  s.time.end_time      = 100;
+  s.bodies          = {upper, lower}; // the surcharge stays on body 0
   MpmSolver solver(s);
   solver.initialise();
   const auto &P = solver.points();
