@@ -1,5 +1,5 @@
 // geompm: large-deformation offshore geotechnics by MPM (and, later, RITSS FE).
-//   geompm FILE.prm [-s "Section/Entry=value"]... [-o DIR]
+//   geompm FILE.prm [-s "Section/Entry=value"]... [-o DIR] [--restart]
 //   geompm --print-parameters [FILE]
 //   geompm --fit-drag FILE.csv [--min-J J]
 //   geompm --help
@@ -31,7 +31,11 @@ namespace
            "  -s \"Section/Sub/Entry=value\"     override an entry (repeatable), e.g.\n"
            "                                   -s \"Grid/Cell size=0.01\" -s \"MPM/Threads=1\"\n"
            "  -o DIR                           output directory (default Output/Directory,\n"
-           "                                   or output/<Scene name>)\n\n"
+           "                                   or output/<Scene name>)\n"
+           "  --restart                        MPM: go on from DIR/checkpoint.bin, written\n"
+           "                                   by a run with Output/Checkpoint interval > 0\n"
+           "                                   (same file and -s; End time, Maximum steps\n"
+           "                                   and Threads may differ)\n\n"
            "outputs: summary.json, series.csv, parameters.prm, and when asked for,\n"
            "points_*.vtu / grid_*.vtu with points.pvd / grid.pvd, points_final.csv.\n"
            "exit status: 0 completed, 1 usage, 2 input error, 3 unstable run,\n"
@@ -44,7 +48,7 @@ int main(int argc, char **argv)
   std::vector<std::string> args(argv + 1, argv + argc);
   std::string              file, output_dir;
   std::vector<std::string> overrides;
-  bool                     print = false;
+  bool                     print = false, restart = false;
   std::string              fit_file;
   double                   fit_min_j = 10;
   for (std::size_t i = 0; i < args.size(); ++i)
@@ -57,6 +61,8 @@ int main(int argc, char **argv)
         }
       else if (a == "--print-parameters")
         print = true;
+      else if (a == "--restart")
+        restart = true;
       else if (a == "--fit-drag" || a == "--min-J")
         {
           if (i + 1 >= args.size())
@@ -123,7 +129,11 @@ int main(int argc, char **argv)
         }
       if (!output_dir.empty())
         overrides.push_back("Output/Directory=" + output_dir);
-      const geompm::Scene scene = geompm::read_scene(file, overrides);
+      geompm::Scene scene  = geompm::read_scene(file, overrides);
+      scene.output.restart = restart;
+      if (restart && scene.solver != "MPM")
+        throw geompm::InputError("--restart: the scene's Solver is " + scene.solver +
+                                 "; expected MPM (the FE solver writes no checkpoints)");
       if (scene.solver == "both")
         return geompm::run_both(scene);
       if (scene.solver == "FE")

@@ -185,6 +185,21 @@ class Solver:
         summary = read_json(summary_path) or {}
         return summary if summary.get("status") == "completed" else None
 
+    def _restartable(self, outdir, command_line, prm_path):
+        """A run of the same command that was stopped (killed, or the
+        session ended) after writing checkpoint.bin (Output/Checkpoint
+        interval) with this binary and parameter file: go on from it."""
+        path = os.path.join(outdir, "checkpoint.bin")
+        try:
+            with open(os.path.join(outdir, "command.txt")) as f:
+                if f.read().strip() != command_line:
+                    return False
+            t = os.path.getmtime(path)
+            return t >= os.path.getmtime(self.binary) and \
+                t >= os.path.getmtime(prm_path)
+        except OSError:
+            return False
+
     def run(self, prm, outdir, overrides=None, label=None):
         """Run prm/<prm> into outdir (emptied first) with -s overrides.
 
@@ -212,15 +227,25 @@ class Solver:
                 res.returncode = 0
                 res.summary = summary
                 return res
-        # empty the folder of old output files (sub-folders, which hold
-        # other variants of the case, stay)
-        os.makedirs(outdir, exist_ok=True)
-        for name in os.listdir(outdir):
-            path = os.path.join(outdir, name)
-            if os.path.isfile(path) or os.path.islink(path):
-                os.remove(path)
-        with open(os.path.join(outdir, "command.txt"), "w") as f:
-            f.write(command_line + "\n")
+        restart = self.resume and not self.dry_run and \
+            self._restartable(outdir, command_line, prm_path)
+        if restart:
+            # the folder keeps the stopped run's files; --restart rewrites
+            # series.csv and the snapshot index as they were at the checkpoint
+            cmd = cmd + ["--restart"]
+            if self.verbose:
+                print("    (going on from %s)" % os.path.relpath(
+                    os.path.join(outdir, "checkpoint.bin"), ROOT), flush=True)
+        else:
+            # empty the folder of old output files (sub-folders, which
+            # hold other variants of the case, stay)
+            os.makedirs(outdir, exist_ok=True)
+            for name in os.listdir(outdir):
+                path = os.path.join(outdir, name)
+                if os.path.isfile(path) or os.path.islink(path):
+                    os.remove(path)
+            with open(os.path.join(outdir, "command.txt"), "w") as f:
+                f.write(command_line + "\n")
         if self.verbose or self.dry_run:
             print("    $ " + " ".join(_quote(os.path.relpath(c, ROOT)
                                              if c.startswith(ROOT) else c)
@@ -241,7 +266,7 @@ class Solver:
         log_path = os.path.join(outdir, "solver.log")
         t0 = time.time()
         try:
-            with open(log_path, "w") as log:
+            with open(log_path, "a" if restart else "w") as log:
                 p = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT,
                                    cwd=ROOT, timeout=self.timeout)
             res.returncode = p.returncode

@@ -473,6 +473,12 @@ namespace geompm
                         "with each snapshot, for scripts.");
       prm.declare_entry("Progress interval", "2", Patterns::Double(0),
                         "Wall seconds between progress lines (0 = silent).");
+      prm.declare_entry("Checkpoint interval", "0", Patterns::Double(0),
+                        "MPM: wall-clock seconds between writes of the whole state to "
+                        "<output>/checkpoint.bin (0 = none), so that a long run that is "
+                        "stopped can go on with 'geompm FILE.prm --restart' (same -o and "
+                        "-s); a run that stops at Time/Maximum steps writes one too. "
+                        "The file is removed when the run reaches its end.");
       prm.leave_subsection();
     }
 
@@ -1215,6 +1221,7 @@ namespace geompm
       scene.output.write_final_points = prm.get_bool("Write final points");
       scene.output.snapshot_csv       = prm.get_bool("Snapshot CSV");
       scene.output.progress_interval  = prm.get_double("Progress interval");
+      scene.output.checkpoint_interval = prm.get_double("Checkpoint interval");
       prm.leave_subsection();
       if (scene.output.directory.empty())
         scene.output.directory = "output/" + scene.name;

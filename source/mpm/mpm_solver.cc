@@ -6,6 +6,8 @@
 #include <geompm/mpm/mpm_solver.h>
 #include <geompm/mpm/shape_functions.h>
 
+#include "solver_output.h"
+
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -31,28 +33,6 @@ namespace geompm
       : arena(static_cast<int>(n))
     {}
     tbb::task_arena arena;
-  };
-
-  struct MpmSolver::Output
-  {
-    std::string  dir;
-    SeriesWriter series;
-    PvdIndex     points_pvd, grid_pvd;
-    double       next_series = 0, next_snapshot = 0;
-    unsigned     snapshot_count = 0;
-    double       last_series_time = -1, last_snapshot_time = -1;
-    std::vector<std::vector<double>> rows; ///< series.csv in memory, for the results
-    std::vector<double> front0;     ///< initial front position of each body (probe)
-    std::vector<double> last_front; ///< at the last row
-    double last_front_time = 0;
-    double rest_start = -1;         ///< stop detection: time the rest began (-1: moving)
-    bool   at_rest    = false;      ///< stop detection fired
-    /// steady-flow stop: (t, mass in, mass out) at the series rows, the
-    /// time the rates began to agree (-1: not now) and whether it fired
-    std::vector<std::array<double, 3>> mass_rows;
-    std::size_t window_first = 0; ///< first of mass_rows inside the window
-    double steady_start = -1;
-    bool   steady       = false;
   };
 
   namespace
@@ -1697,6 +1677,7 @@ namespace geompm
       .add("message", message)
       .add("parameter_file", scene_.parameter_file)
       .add("wall_seconds", wall)
+      .add("restarts", restarts_)
       .add("steps", step_)
       .add("time", time_)
       .add("points", points_.size())
@@ -1808,6 +1789,10 @@ namespace geompm
       prm << scene_.used_parameters;
     }
     initialise();
+    const std::string checkpoint = o.dir + "/checkpoint.bin";
+    const bool        restart    = scene_.output.restart;
+    if (restart)
+      read_checkpoint(checkpoint);
     if (scene_.mpm.reference_velocity == 0) // the driving velocity, if any
       for (const auto &r : rigid_)
         scene_.mpm.reference_velocity =
@@ -1824,20 +1809,40 @@ namespace geompm
               << "         output in " << o.dir << std::endl;
 
     o.series.open(o.dir + "/series.csv", series_columns());
-    write_series_row();
-    o.next_series = scene_.output.series_interval;
     const bool snapshots = scene_.output.snapshot_interval > 0;
-    if (snapshots)
+    if (restart)
       {
-        write_snapshot();
-        o.next_snapshot = scene_.output.snapshot_interval;
+        // series.csv and the indexes as they were at the checkpoint (rows
+        // and snapshots written after it by the stopped run are replaced)
+        for (const auto &row : o.rows)
+          o.series.write_row(row);
+        if (!o.points_pvd.empty())
+          o.points_pvd.write(o.dir + "/points.pvd");
+        if (!o.grid_pvd.empty())
+          o.grid_pvd.write(o.dir + "/grid.pvd");
+        std::cout << "geompm: restart " << restarts_ << " from " << checkpoint << " at step "
+                  << step_ << ", t = " << time_ << " s (" << std::setprecision(0) << std::fixed
+                  << wall_before_ << " s of wall time before)" << std::defaultfloat
+                  << std::setprecision(6) << std::endl;
+      }
+    else
+      {
+        write_series_row();
+        o.next_series = scene_.output.series_interval;
+        if (snapshots)
+          {
+            write_snapshot();
+            o.next_snapshot = scene_.output.snapshot_interval;
+          }
       }
 
     std::string status = "completed", message;
     const double T       = scene_.time.end_time;
     const auto   start   = clock::now();
-    auto         last_progress = start;
-    double       compute_seconds = 0;
+    auto         last_progress = start, last_checkpoint = start;
+    const double        time_start    = time_;
+    const unsigned long step_at_start = step_;
+    double       compute_seconds = compute_before_;
     while (time_ < T * (1 - 1e-12) &&
            (scene_.time.max_steps == 0 || step_ < scene_.time.max_steps))
       {
@@ -1901,9 +1906,11 @@ namespace geompm
           {
             last_progress        = s1;
             const double elapsed = std::chrono::duration<double>(s1 - start).count();
-            double       frac    = time_ / T;
-            if (scene_.time.max_steps > 0)
-              frac = std::max(frac, double(step_) / scene_.time.max_steps);
+            // the fraction done by this process (since the restart, if any)
+            double frac = T > time_start ? (time_ - time_start) / (T - time_start) : 1.;
+            if (scene_.time.max_steps > step_at_start)
+              frac = std::max(frac, double(step_ - step_at_start) /
+                                      double(scene_.time.max_steps - step_at_start));
             std::cout << "  step " << std::setw(8) << step_ << "  t = " << std::setprecision(4)
                       << std::scientific << time_ << " / " << T << "  dt = " << dt_
                       << std::defaultfloat << "  points " << points_.size() << "  "
@@ -1911,7 +1918,34 @@ namespace geompm
                       << (frac > 0 ? elapsed * (1 - frac) / frac : 0.) << " s left"
                       << std::defaultfloat << std::setprecision(6) << std::endl;
           }
+        if (scene_.output.checkpoint_interval > 0 &&
+            std::chrono::duration<double>(s1 - last_checkpoint).count() >=
+              scene_.output.checkpoint_interval)
+          {
+            last_checkpoint = clock::now();
+            write_checkpoint(checkpoint,
+                             wall_before_ + std::chrono::duration<double>(s1 - t0).count(),
+                             compute_seconds);
+            std::cout << "  checkpoint at step " << step_ << ", t = " << time_ << " s ("
+                      << std::setprecision(3)
+                      << std::chrono::duration<double>(clock::now() - last_checkpoint).count()
+                      << " s to write)" << std::setprecision(6) << std::endl;
+          }
       }
+    // A run stopped by Time/Maximum steps can go on (--restart); one that
+    // reached its end, came to rest or to steady flow needs no checkpoint.
+    const bool step_limit = status == "completed" && !o.at_rest && !o.steady &&
+                            time_ < T * (1 - 1e-12);
+    if (step_limit && scene_.output.checkpoint_interval > 0)
+      {
+        write_checkpoint(checkpoint,
+                         wall_before_ + std::chrono::duration<double>(clock::now() - t0).count(),
+                         compute_seconds);
+        std::cout << "geompm: stopped at Time/Maximum steps; checkpoint at step " << step_
+                  << " (go on with --restart)" << std::endl;
+      }
+    else if (status == "completed" && fs::exists(checkpoint))
+      fs::remove(checkpoint);
     if (status == "completed")
       {
         write_series_row();
@@ -1925,7 +1959,8 @@ namespace geompm
             write_points_csv(o.dir + "/points_final.csv", points_, su.empty() ? nullptr : &su, &vg);
           }
       }
-    const double wall = std::chrono::duration<double>(clock::now() - t0).count();
+    const double wall =
+      wall_before_ + std::chrono::duration<double>(clock::now() - t0).count();
     compute_seconds_ = compute_seconds;
     write_summary(status, message, wall);
     const auto t = totals();

@@ -293,6 +293,10 @@ namespace geompm
     bool        write_final_points = false;
     bool        snapshot_csv       = false; ///< points_NNNNN.csv with each snapshot
     double      progress_interval = 2;
+    /// wall seconds between checkpoint.bin writes (0 = none; MPM only)
+    double      checkpoint_interval = 0;
+    /// continue from the output folder's checkpoint.bin (geompm --restart)
+    bool        restart = false;
   };
 
   struct Scene

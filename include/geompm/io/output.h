@@ -64,6 +64,8 @@ namespace geompm
     void add(double time, const std::string &file) { entries_.emplace_back(time, file); }
     void write(const std::string &filename) const;
     bool empty() const { return entries_.empty(); }
+    const std::vector<std::pair<double, std::string>> &entries() const { return entries_; }
+    void assign(std::vector<std::pair<double, std::string>> e) { entries_ = std::move(e); }
 
   private:
     std::vector<std::pair<double, std::string>> entries_;

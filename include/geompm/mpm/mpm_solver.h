@@ -65,6 +65,21 @@ namespace geompm
     /// moved it, free of a FLIP point velocity's grid-invisible modes), as
     /// {vx of all points, vy of all points}.
     std::array<std::vector<double>, 2> point_grid_velocities() const;
+    /// Checkpoint (checkpoint.cc): the whole evolving state (points, rigid
+    /// bodies and their points, rate clocks, time, step, energies, inflow
+    /// and outflow, and within run() the output state: series rows, probes,
+    /// stop detection, snapshot index) to @p file, written to a temporary
+    /// file and renamed. @p wall_seconds and @p compute_seconds are those of
+    /// the run so far (they add up over restarts in summary.json).
+    void write_checkpoint(const std::string &file, double wall_seconds = 0,
+                          double compute_seconds = 0) const;
+    /// Restore a state written by write_checkpoint, after initialise() of
+    /// the same scene: continuing gives the uninterrupted run's results to
+    /// the last bit (same binary and threads). Throws InputError when the
+    /// file is not a checkpoint or was written for other parameters (any
+    /// entry but Time/End time, Time/Maximum steps, MPM/Threads and the
+    /// Output entries that do not change the state).
+    void read_checkpoint(const std::string &file);
     /// The moving-average clock of material m (meaningful with a rate law).
     const RateClock &rate_clock(unsigned m) const { return rate_clock_[m]; }
 
@@ -252,6 +267,10 @@ namespace geompm
     unsigned long contact_nodes_ = 0;
     double        point_updates_ = 0;
     double        compute_seconds_ = 0;
+    /// from a checkpoint: wall and step seconds of the run before this
+    /// segment, and the number of restarts
+    double        wall_before_ = 0, compute_before_ = 0;
+    unsigned      restarts_    = 0;
 
     std::vector<std::uint32_t> order_;
     std::vector<double>        scratch_;

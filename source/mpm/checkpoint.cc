@@ -1,0 +1,414 @@
+// Checkpoint and restart of an MPM run (Output/Checkpoint interval,
+// geompm --restart): the evolving state in one binary file, so that a run
+// of many hours can be stopped and go on where it was. The restored run is
+// the uninterrupted one to the last bit: everything a step reads from the
+// steps before it is saved; what a step rebuilds (nodal arrays, scratch,
+// the nodal arrays of fixed rigid bodies) is not.
+
+#include <geompm/base/scene_reader.h>
+#include <geompm/mpm/mpm_solver.h>
+
+#include "solver_output.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <type_traits>
+
+namespace geompm
+{
+  namespace
+  {
+    constexpr char          magic[8] = {'G', 'E', 'O', 'M', 'P', 'M', 'C', 'K'};
+    constexpr std::uint32_t version  = 1;
+
+    /// The entries of a parameter listing (ParameterHandler PRM format) as
+    /// "Section/Entry = value", without those a restart may change: the
+    /// end of the run, the threads and the output entries that do not
+    /// change the state.
+    std::vector<std::string> state_parameters(const std::string &listing)
+    {
+      static const std::vector<std::string> free_entries = {
+        "Time/End time",          "Time/Maximum steps",        "MPM/Threads",
+        "Output/Directory",       "Output/Progress interval", "Output/Checkpoint interval",
+        "Output/Write final points"};
+      std::vector<std::string> path, entries;
+      std::istringstream       in(listing);
+      std::string              line;
+      const auto trim = [](std::string s) {
+        const auto a = s.find_first_not_of(" \t");
+        const auto b = s.find_last_not_of(" \t");
+        return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+      };
+      while (std::getline(in, line))
+        {
+          line = trim(line);
+          if (line.rfind("subsection ", 0) == 0)
+            path.push_back(trim(line.substr(11)));
+          else if (line == "end" && !path.empty())
+            path.pop_back();
+          else if (line.rfind("set ", 0) == 0)
+            {
+              std::string e = line.substr(4);
+              const auto  c = e.find(" # default:");
+              if (c != std::string::npos)
+                e = e.substr(0, c);
+              const auto  eq   = e.find('=');
+              std::string name = trim(e.substr(0, eq));
+              std::string full;
+              for (const auto &p : path)
+                full += p + "/";
+              full += name;
+              if (std::find(free_entries.begin(), free_entries.end(), full) != free_entries.end())
+                continue;
+              entries.push_back(full + " = " +
+                                (eq == std::string::npos ? std::string() : trim(e.substr(eq + 1))));
+            }
+        }
+      return entries;
+    }
+
+    class Writer
+    {
+    public:
+      explicit Writer(const std::string &file)
+        : out_(file, std::ios::binary)
+        , file_(file)
+      {
+        if (!out_)
+          throw std::runtime_error("cannot write the checkpoint " + file);
+      }
+      template <class T>
+      void pod(const T &v)
+      {
+        static_assert(std::is_trivially_copyable_v<T>);
+        out_.write(reinterpret_cast<const char *>(&v), sizeof(T));
+      }
+      template <class T>
+      void vec(const std::vector<T> &v)
+      {
+        static_assert(std::is_trivially_copyable_v<T>);
+        pod(std::uint64_t(v.size()));
+        out_.write(reinterpret_cast<const char *>(v.data()), std::streamsize(v.size() * sizeof(T)));
+      }
+      void str(const std::string &s)
+      {
+        pod(std::uint64_t(s.size()));
+        out_.write(s.data(), std::streamsize(s.size()));
+      }
+      void close()
+      {
+        out_.close();
+        if (!out_)
+          throw std::runtime_error("cannot write the checkpoint " + file_);
+      }
+
+    private:
+      std::ofstream out_;
+      std::string   file_;
+    };
+
+    class Reader
+    {
+    public:
+      explicit Reader(const std::string &file)
+        : in_(file, std::ios::binary | std::ios::ate)
+        , file_(file)
+      {
+        if (!in_)
+          throw InputError("cannot read the checkpoint " + file +
+                           "; expected the checkpoint.bin of an earlier run in the output "
+                           "folder (Output/Checkpoint interval > 0, or a run stopped at "
+                           "Time/Maximum steps with it)");
+        size_ = static_cast<std::uint64_t>(in_.tellg());
+        in_.seekg(0);
+      }
+      template <class T>
+      void pod(T &v)
+      {
+        need(sizeof(T));
+        in_.read(reinterpret_cast<char *>(&v), sizeof(T));
+      }
+      template <class T>
+      void vec(std::vector<T> &v)
+      {
+        std::uint64_t n = 0;
+        pod(n);
+        need(n * sizeof(T));
+        v.resize(n);
+        in_.read(reinterpret_cast<char *>(v.data()), std::streamsize(n * sizeof(T)));
+      }
+      void str(std::string &s)
+      {
+        std::uint64_t n = 0;
+        pod(n);
+        need(n);
+        s.resize(n);
+        in_.read(s.data(), std::streamsize(n));
+      }
+      void fail(const std::string &why) const
+      {
+        throw InputError("the checkpoint " + file_ + " " + why);
+      }
+
+    private:
+      void need(const std::uint64_t bytes)
+      {
+        const auto at = static_cast<std::uint64_t>(in_.tellg());
+        if (!in_ || at + bytes > size_)
+          fail("is cut short; expected a complete checkpoint.bin (the run may have been "
+               "stopped while writing it: the previous one is replaced only when a new one "
+               "is complete)");
+      }
+      std::ifstream in_;
+      std::string   file_;
+      std::uint64_t size_ = 0;
+    };
+
+    template <class IO, class P>
+    void points_io(IO &io, P &points)
+    {
+      for (auto *v : {&points.x, &points.y, &points.vx, &points.vy, &points.x0, &points.y0,
+                      &points.mass, &points.volume, &points.f00, &points.f01, &points.f10,
+                      &points.f11, &points.sxx, &points.syy, &points.sxy, &points.szz, &points.xi,
+                      &points.rate_state, &points.fx, &points.fy})
+        io.vec(*v);
+      io.vec(points.rate_buffer);
+      io.pod(points.rate_slots);
+      io.pod(points.rate_history);
+      io.vec(points.material);
+      io.vec(points.body);
+      io.vec(points.id);
+      io.vec(points.cell);
+    }
+  } // namespace
+
+  void MpmSolver::write_checkpoint(const std::string &file, const double wall_seconds,
+                                   const double compute_seconds) const
+  {
+    const std::string part = file + ".part";
+    {
+      Writer w(part);
+      for (const char c : magic)
+        w.pod(c);
+      w.pod(version);
+      std::string params;
+      for (const auto &e : state_parameters(scene_.used_parameters))
+        params += e + "\n";
+      w.str(params);
+      w.pod(n_threads_);
+      // time and counters
+      for (const double v :
+           {time_, dt_, plastic_work_, gravity_work_, external_work_, initial_energy_,
+            max_signal_speed_, max_motion_speed_, point_updates_, interface_dissipation_,
+            impact_dissipation_, boundary_dissipation_, transfer_dissipation_,
+            averaging_dissipation_, feed_column_x_, mass_in_, mass_out_, energy_in_, energy_out_,
+            scene_.mpm.reference_velocity, wall_seconds, compute_seconds})
+        w.pod(v);
+      w.pod(step_);
+      w.pod(contact_nodes_);
+      w.pod(std::uint64_t(fastest_point_));
+      w.pod(std::uint64_t(retired_));
+      w.pod(next_point_id_);
+      w.pod(restarts_);
+      for (const bool b : {non_finite_, points_lost_, left_through_wall_})
+        w.pod(b);
+      points_io(w, points_);
+      // rigid bodies: the motion; their nodal arrays are rebuilt
+      w.pod(std::uint64_t(rigid_.size()));
+      for (const auto &r : rigid_)
+        {
+          w.pod(r.v);
+          w.pod(r.displacement);
+          w.pod(r.impulse);
+          w.pod(r.impulse_time);
+        }
+      w.vec(rigid_points_.x);
+      w.vec(rigid_points_.y);
+      w.vec(rigid_points_.mass);
+      w.vec(rigid_points_.body);
+      w.pod(std::uint64_t(rate_clock_.size()));
+      for (const auto &c : rate_clock_)
+        {
+          w.pod(c.window);
+          w.pod(c.k);
+          w.pod(c.head);
+          w.pod(c.refresh);
+          w.pod(c.sum_dt);
+          w.vec(c.dt_ring);
+        }
+      // the output state of run()
+      const bool with_output = output_ != nullptr;
+      w.pod(with_output);
+      if (with_output)
+        {
+          const auto &o = *output_;
+          for (const double v : {o.next_series, o.next_snapshot, o.last_series_time,
+                                 o.last_snapshot_time, o.last_front_time, o.rest_start,
+                                 o.steady_start})
+            w.pod(v);
+          w.pod(o.snapshot_count);
+          w.pod(o.at_rest);
+          w.pod(o.steady);
+          w.pod(std::uint64_t(o.window_first));
+          w.pod(std::uint64_t(o.rows.size()));
+          for (const auto &row : o.rows)
+            w.vec(row);
+          w.vec(o.front0);
+          w.vec(o.last_front);
+          w.vec(o.mass_rows);
+          for (const auto *pvd : {&o.points_pvd, &o.grid_pvd})
+            {
+              w.pod(std::uint64_t(pvd->entries().size()));
+              for (const auto &[t, name] : pvd->entries())
+                {
+                  w.pod(t);
+                  w.str(name);
+                }
+            }
+        }
+      w.close();
+    }
+    if (std::rename(part.c_str(), file.c_str()) != 0)
+      throw std::runtime_error("cannot rename " + part + " to " + file);
+  }
+
+  void MpmSolver::read_checkpoint(const std::string &file)
+  {
+    Reader r(file);
+    for (const char c : magic)
+      {
+        char got = 0;
+        r.pod(got);
+        if (got != c)
+          r.fail("is not a geompm checkpoint");
+      }
+    std::uint32_t v = 0;
+    r.pod(v);
+    if (v != version)
+      r.fail("has format " + std::to_string(v) + "; expected " + std::to_string(version) +
+             " (written by another geompm version)");
+    std::string params;
+    r.str(params);
+    {
+      std::vector<std::string> saved;
+      std::istringstream       in(params);
+      for (std::string line; std::getline(in, line);)
+        saved.push_back(line);
+      const auto now = state_parameters(scene_.used_parameters);
+      for (std::size_t i = 0; i < std::max(saved.size(), now.size()); ++i)
+        if (i >= saved.size() || i >= now.size() || saved[i] != now[i])
+          r.fail("was written for other parameters: it has '" +
+                 (i < saved.size() ? saved[i] : std::string("(no more entries)")) +
+                 "', the scene has '" + (i < now.size() ? now[i] : std::string("(none)")) +
+                 "'; expected the same parameter file and -s overrides (only Time/End time, "
+                 "Time/Maximum steps, MPM/Threads and Output entries that do not change the "
+                 "state may differ)");
+    }
+    unsigned threads = 0;
+    r.pod(threads);
+    for (double *d :
+         {&time_, &dt_, &plastic_work_, &gravity_work_, &external_work_, &initial_energy_,
+          &max_signal_speed_, &max_motion_speed_, &point_updates_, &interface_dissipation_,
+          &impact_dissipation_, &boundary_dissipation_, &transfer_dissipation_,
+          &averaging_dissipation_, &feed_column_x_, &mass_in_, &mass_out_, &energy_in_,
+          &energy_out_, &scene_.mpm.reference_velocity, &wall_before_, &compute_before_})
+      r.pod(*d);
+    r.pod(step_);
+    r.pod(contact_nodes_);
+    std::uint64_t u = 0;
+    r.pod(u);
+    fastest_point_ = u;
+    r.pod(u);
+    retired_ = u;
+    r.pod(next_point_id_);
+    r.pod(restarts_);
+    ++restarts_;
+    for (bool *b : {&non_finite_, &points_lost_, &left_through_wall_})
+      r.pod(*b);
+    points_io(r, points_);
+    const std::size_t n = points_.size();
+    for (const auto *a : {&points_.y, &points_.vx, &points_.vy, &points_.x0, &points_.y0,
+                          &points_.mass, &points_.volume, &points_.sxx})
+      if (a->size() != n)
+        r.fail("holds point arrays of different lengths");
+    if (points_.material.size() != n || points_.id.size() != n ||
+        points_.rate_buffer.size() != n * std::size_t(points_.rate_slots))
+      r.fail("holds point arrays of different lengths");
+    std::uint64_t nr = 0;
+    r.pod(nr);
+    if (nr != rigid_.size())
+      r.fail("has " + std::to_string(nr) + " rigid bodies; expected " +
+             std::to_string(rigid_.size()));
+    for (auto &b : rigid_)
+      {
+        r.pod(b.v);
+        r.pod(b.displacement);
+        r.pod(b.impulse);
+        r.pod(b.impulse_time);
+        b.mapped = false; // a fixed body's arrays are mapped again at the next step
+      }
+    r.vec(rigid_points_.x);
+    r.vec(rigid_points_.y);
+    r.vec(rigid_points_.mass);
+    r.vec(rigid_points_.body);
+    std::uint64_t nc = 0;
+    r.pod(nc);
+    if (nc != rate_clock_.size())
+      r.fail("has " + std::to_string(nc) + " rate clocks; expected " +
+             std::to_string(rate_clock_.size()));
+    for (auto &c : rate_clock_)
+      {
+        unsigned window = 0;
+        r.pod(window);
+        if (window != c.window)
+          r.fail("has a rate window of " + std::to_string(window) + " steps; expected " +
+                 std::to_string(c.window));
+        r.pod(c.k);
+        r.pod(c.head);
+        r.pod(c.refresh);
+        r.pod(c.sum_dt);
+        r.vec(c.dt_ring);
+      }
+    bool with_output = false;
+    r.pod(with_output);
+    if (with_output && output_)
+      {
+        auto &o = *output_;
+        for (double *d : {&o.next_series, &o.next_snapshot, &o.last_series_time,
+                          &o.last_snapshot_time, &o.last_front_time, &o.rest_start,
+                          &o.steady_start})
+          r.pod(*d);
+        r.pod(o.snapshot_count);
+        r.pod(o.at_rest);
+        r.pod(o.steady);
+        r.pod(u);
+        o.window_first = u;
+        r.pod(u);
+        o.rows.assign(u, {});
+        for (auto &row : o.rows)
+          r.vec(row);
+        r.vec(o.front0);
+        r.vec(o.last_front);
+        r.vec(o.mass_rows);
+        for (auto *pvd : {&o.points_pvd, &o.grid_pvd})
+          {
+            r.pod(u);
+            std::vector<std::pair<double, std::string>> e(u);
+            for (auto &[t, name] : e)
+              {
+                r.pod(t);
+                r.str(name);
+              }
+            pvd->assign(std::move(e));
+          }
+      }
+    if (threads != n_threads_)
+      std::cout << "geompm: note: the checkpoint was written with " << threads
+                << " thread(s), the run goes on with " << n_threads_
+                << " (the sums over threads round differently)" << std::endl;
+  }
+} // namespace geompm
