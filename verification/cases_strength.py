@@ -180,9 +180,9 @@ def tbar_softening(ctx):
                 o["Bodies/tbar/Velocity function"] = "0; -%s" % g(speed * TBAR_D)
                 o["Time/End time"] = g(3 / speed)
                 o["Output/Series interval"] = g(0.06 * 0.125 / speed)
-                # each D/80 run takes hours: a checkpoint every 30 min, so
+                # each D/80 run takes hours: a checkpoint every 15 min, so
                 # that a stopped run goes on (verification/run --resume)
-                o["Output/Checkpoint interval"] = "1800"
+                o["Output/Checkpoint interval"] = "900"
             if not ctx.quick or k == "10":
                 # every w/D = 0.5
                 o["Output/Snapshot interval"] = g(0.5 / speed)
