@@ -1843,6 +1843,14 @@ namespace geompm
     const double        time_start    = time_;
     const unsigned long step_at_start = step_;
     double       compute_seconds = compute_before_;
+    // the state and the run's wall and step seconds so far; returns the
+    // seconds the write took
+    const auto save_checkpoint = [&]() {
+      const auto w0 = clock::now();
+      write_checkpoint(checkpoint, wall_before_ + std::chrono::duration<double>(w0 - t0).count(),
+                       compute_seconds);
+      return std::chrono::duration<double>(clock::now() - w0).count();
+    };
     while (time_ < T * (1 - 1e-12) &&
            (scene_.time.max_steps == 0 || step_ < scene_.time.max_steps))
       {
@@ -1922,14 +1930,11 @@ namespace geompm
             std::chrono::duration<double>(s1 - last_checkpoint).count() >=
               scene_.output.checkpoint_interval)
           {
-            last_checkpoint = clock::now();
-            write_checkpoint(checkpoint,
-                             wall_before_ + std::chrono::duration<double>(s1 - t0).count(),
-                             compute_seconds);
+            last_checkpoint     = clock::now();
+            const double took = save_checkpoint();
             std::cout << "  checkpoint at step " << step_ << ", t = " << time_ << " s ("
-                      << std::setprecision(3)
-                      << std::chrono::duration<double>(clock::now() - last_checkpoint).count()
-                      << " s to write)" << std::setprecision(6) << std::endl;
+                      << std::setprecision(3) << took << " s to write)" << std::setprecision(6)
+                      << std::endl;
           }
       }
     // A run stopped by Time/Maximum steps can go on (--restart); one that
@@ -1938,9 +1943,7 @@ namespace geompm
                             time_ < T * (1 - 1e-12);
     if (step_limit && scene_.output.checkpoint_interval > 0)
       {
-        write_checkpoint(checkpoint,
-                         wall_before_ + std::chrono::duration<double>(clock::now() - t0).count(),
-                         compute_seconds);
+        save_checkpoint();
         std::cout << "geompm: stopped at Time/Maximum steps; checkpoint at step " << step_
                   << " (go on with --restart)" << std::endl;
       }
