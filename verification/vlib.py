@@ -170,35 +170,30 @@ class Solver:
         self.dry_run = dry_run
         self.resume = resume
 
-    def _reusable(self, outdir, command_line, prm_path):
-        summary_path = os.path.join(outdir, "summary.json")
+    def _current(self, outdir, name, command_line, prm_path):
+        """outdir/name was written by a run of this command since the binary
+        and the parameter file last changed."""
         try:
             with open(os.path.join(outdir, "command.txt")) as f:
                 if f.read().strip() != command_line:
-                    return None
-            t = os.path.getmtime(summary_path)
-            if t < os.path.getmtime(self.binary) or \
-                    t < os.path.getmtime(prm_path):
-                return None
+                    return False
+            t = os.path.getmtime(os.path.join(outdir, name))
+            return t >= os.path.getmtime(self.binary) and \
+                t >= os.path.getmtime(prm_path)
         except OSError:
+            return False
+
+    def _reusable(self, outdir, command_line, prm_path):
+        if not self._current(outdir, "summary.json", command_line, prm_path):
             return None
-        summary = read_json(summary_path) or {}
+        summary = read_json(os.path.join(outdir, "summary.json")) or {}
         return summary if summary.get("status") == "completed" else None
 
     def _restartable(self, outdir, command_line, prm_path):
         """A run of the same command that was stopped (killed, or the
         session ended) after writing checkpoint.bin (Output/Checkpoint
         interval) with this binary and parameter file: go on from it."""
-        path = os.path.join(outdir, "checkpoint.bin")
-        try:
-            with open(os.path.join(outdir, "command.txt")) as f:
-                if f.read().strip() != command_line:
-                    return False
-            t = os.path.getmtime(path)
-            return t >= os.path.getmtime(self.binary) and \
-                t >= os.path.getmtime(prm_path)
-        except OSError:
-            return False
+        return self._current(outdir, "checkpoint.bin", command_line, prm_path)
 
     def run(self, prm, outdir, overrides=None, label=None):
         """Run prm/<prm> into outdir (emptied first) with -s overrides.

@@ -71,9 +71,14 @@ namespace geompm
       return entries;
     }
 
+    /// Both directions of the checkpoint share one list of fields
+    /// (MpmSolver::checkpoint_state): the Writer writes what it is given,
+    /// the Reader overwrites it; expect() writes a count, or reads one and
+    /// refuses a file whose count differs from the scene's.
     class Writer
     {
     public:
+      static constexpr bool reading = false;
       explicit Writer(const std::string &file)
         : out_(file, std::ios::binary)
         , file_(file)
@@ -82,23 +87,26 @@ namespace geompm
           throw std::runtime_error("cannot write the checkpoint " + file);
       }
       template <class T>
-      void pod(const T &v)
+      void pod(T &v)
       {
         static_assert(std::is_trivially_copyable_v<T>);
         out_.write(reinterpret_cast<const char *>(&v), sizeof(T));
       }
       template <class T>
-      void vec(const std::vector<T> &v)
+      void vec(std::vector<T> &v)
       {
         static_assert(std::is_trivially_copyable_v<T>);
-        pod(std::uint64_t(v.size()));
-        out_.write(reinterpret_cast<const char *>(v.data()), std::streamsize(v.size() * sizeof(T)));
+        std::uint64_t n = v.size();
+        pod(n);
+        out_.write(reinterpret_cast<const char *>(v.data()), std::streamsize(n * sizeof(T)));
       }
-      void str(const std::string &s)
+      void str(std::string &s)
       {
-        pod(std::uint64_t(s.size()));
-        out_.write(s.data(), std::streamsize(s.size()));
+        std::uint64_t n = s.size();
+        pod(n);
+        out_.write(s.data(), std::streamsize(n));
       }
+      void expect(std::uint64_t n, const std::string &) { pod(n); }
       void close()
       {
         out_.close();
@@ -114,6 +122,7 @@ namespace geompm
     class Reader
     {
     public:
+      static constexpr bool reading = true;
       explicit Reader(const std::string &file)
         : in_(file, std::ios::binary | std::ios::ate)
         , file_(file)
@@ -149,7 +158,14 @@ namespace geompm
         s.resize(n);
         in_.read(s.data(), std::streamsize(n));
       }
-      void fail(const std::string &why) const
+      void expect(const std::uint64_t n, const std::string &what)
+      {
+        std::uint64_t got = 0;
+        pod(got);
+        if (got != n)
+          fail("has " + std::to_string(got) + " " + what + "; expected " + std::to_string(n));
+      }
+      [[noreturn]] void fail(const std::string &why) const
       {
         throw InputError("the checkpoint " + file_ + " " + why);
       }
@@ -168,8 +184,8 @@ namespace geompm
       std::uint64_t size_ = 0;
     };
 
-    template <class IO, class P>
-    void points_io(IO &io, P &points)
+    template <class IO>
+    void points_io(IO &io, PointStore &points)
     {
       for (auto *v : {&points.x, &points.y, &points.vx, &points.vy, &points.x0, &points.y0,
                       &points.mass, &points.volume, &points.f00, &points.f01, &points.f10,
@@ -184,7 +200,98 @@ namespace geompm
       io.vec(points.id);
       io.vec(points.cell);
     }
+
+    template <class IO>
+    void size_io(IO &io, std::size_t &v)
+    {
+      std::uint64_t u = v;
+      io.pod(u);
+      v = static_cast<std::size_t>(u);
+    }
   } // namespace
+
+  template <class IO>
+  void MpmSolver::checkpoint_state(IO &io)
+  {
+    // time, step and counters
+    for (double *d :
+         {&time_, &dt_, &plastic_work_, &gravity_work_, &external_work_, &initial_energy_,
+          &max_signal_speed_, &max_motion_speed_, &point_updates_, &interface_dissipation_,
+          &impact_dissipation_, &boundary_dissipation_, &transfer_dissipation_,
+          &averaging_dissipation_, &feed_column_x_, &mass_in_, &mass_out_, &energy_in_,
+          &energy_out_, &scene_.mpm.reference_velocity})
+      io.pod(*d);
+    io.pod(step_);
+    io.pod(contact_nodes_);
+    size_io(io, fastest_point_);
+    size_io(io, retired_);
+    io.pod(next_point_id_);
+    io.pod(restarts_);
+    for (bool *b : {&non_finite_, &points_lost_, &left_through_wall_})
+      io.pod(*b);
+    points_io(io, points_);
+    // rigid bodies: their motion (the nodal arrays are rebuilt; a fixed
+    // body's are mapped again at the next step)
+    io.expect(rigid_.size(), "rigid bodies");
+    for (auto &r : rigid_)
+      {
+        io.pod(r.v);
+        io.pod(r.displacement);
+        io.pod(r.impulse);
+        io.pod(r.impulse_time);
+        if (IO::reading)
+          r.mapped = false;
+      }
+    io.vec(rigid_points_.x);
+    io.vec(rigid_points_.y);
+    io.vec(rigid_points_.mass);
+    io.vec(rigid_points_.body);
+    io.expect(rate_clock_.size(), "rate clocks");
+    for (auto &c : rate_clock_)
+      {
+        io.expect(c.window, "steps in a rate window");
+        io.pod(c.k);
+        io.pod(c.head);
+        io.pod(c.refresh);
+        io.pod(c.sum_dt);
+        io.vec(c.dt_ring);
+      }
+    // the output state of run(), when there is one (last in the file: a
+    // solver stepped without run() writes and reads none)
+    bool with_output = output_ != nullptr;
+    io.pod(with_output);
+    if (!with_output || !output_)
+      return;
+    auto &o = *output_;
+    for (double *d : {&o.next_series, &o.next_snapshot, &o.last_series_time,
+                      &o.last_snapshot_time, &o.last_front_time, &o.rest_start, &o.steady_start})
+      io.pod(*d);
+    io.pod(o.snapshot_count);
+    io.pod(o.at_rest);
+    io.pod(o.steady);
+    size_io(io, o.window_first);
+    std::size_t n_rows = o.rows.size();
+    size_io(io, n_rows);
+    o.rows.resize(n_rows);
+    for (auto &row : o.rows)
+      io.vec(row);
+    io.vec(o.front0);
+    io.vec(o.last_front);
+    io.vec(o.mass_rows);
+    for (auto *pvd : {&o.points_pvd, &o.grid_pvd})
+      {
+        auto        e = pvd->entries();
+        std::size_t n = e.size();
+        size_io(io, n);
+        e.resize(n);
+        for (auto &[t, name] : e)
+          {
+            io.pod(t);
+            io.str(name);
+          }
+        pvd->assign(std::move(e));
+      }
+  }
 
   void MpmSolver::write_checkpoint(const std::string &file, const double wall_seconds,
                                    const double compute_seconds) const
@@ -192,84 +299,21 @@ namespace geompm
     const std::string part = file + ".part";
     {
       Writer w(part);
-      for (const char c : magic)
+      for (char c : magic)
         w.pod(c);
-      w.pod(version);
+      std::uint32_t v = version;
+      w.pod(v);
       std::string params;
       for (const auto &e : state_parameters(scene_.used_parameters))
         params += e + "\n";
       w.str(params);
-      w.pod(n_threads_);
-      // time and counters
-      for (const double v :
-           {time_, dt_, plastic_work_, gravity_work_, external_work_, initial_energy_,
-            max_signal_speed_, max_motion_speed_, point_updates_, interface_dissipation_,
-            impact_dissipation_, boundary_dissipation_, transfer_dissipation_,
-            averaging_dissipation_, feed_column_x_, mass_in_, mass_out_, energy_in_, energy_out_,
-            scene_.mpm.reference_velocity, wall_seconds, compute_seconds})
-        w.pod(v);
-      w.pod(step_);
-      w.pod(contact_nodes_);
-      w.pod(std::uint64_t(fastest_point_));
-      w.pod(std::uint64_t(retired_));
-      w.pod(next_point_id_);
-      w.pod(restarts_);
-      for (const bool b : {non_finite_, points_lost_, left_through_wall_})
-        w.pod(b);
-      points_io(w, points_);
-      // rigid bodies: the motion; their nodal arrays are rebuilt
-      w.pod(std::uint64_t(rigid_.size()));
-      for (const auto &r : rigid_)
-        {
-          w.pod(r.v);
-          w.pod(r.displacement);
-          w.pod(r.impulse);
-          w.pod(r.impulse_time);
-        }
-      w.vec(rigid_points_.x);
-      w.vec(rigid_points_.y);
-      w.vec(rigid_points_.mass);
-      w.vec(rigid_points_.body);
-      w.pod(std::uint64_t(rate_clock_.size()));
-      for (const auto &c : rate_clock_)
-        {
-          w.pod(c.window);
-          w.pod(c.k);
-          w.pod(c.head);
-          w.pod(c.refresh);
-          w.pod(c.sum_dt);
-          w.vec(c.dt_ring);
-        }
-      // the output state of run()
-      const bool with_output = output_ != nullptr;
-      w.pod(with_output);
-      if (with_output)
-        {
-          const auto &o = *output_;
-          for (const double v : {o.next_series, o.next_snapshot, o.last_series_time,
-                                 o.last_snapshot_time, o.last_front_time, o.rest_start,
-                                 o.steady_start})
-            w.pod(v);
-          w.pod(o.snapshot_count);
-          w.pod(o.at_rest);
-          w.pod(o.steady);
-          w.pod(std::uint64_t(o.window_first));
-          w.pod(std::uint64_t(o.rows.size()));
-          for (const auto &row : o.rows)
-            w.vec(row);
-          w.vec(o.front0);
-          w.vec(o.last_front);
-          w.vec(o.mass_rows);
-          for (const auto *pvd : {&o.points_pvd, &o.grid_pvd})
-            {
-              w.pod(std::uint64_t(pvd->entries().size()));
-              for (const auto &[t, name] : pvd->entries())
-                {
-                  w.pod(t);
-                  w.str(name);
-                }
-            }
-        }
+      unsigned threads = n_threads_;
+      w.pod(threads);
+      double wall = wall_seconds, compute = compute_seconds;
+      w.pod(wall);
+      w.pod(compute);
+      // one list of fields with read_checkpoint; the Writer only reads them
+      const_cast<MpmSolver &>(*this).checkpoint_state(w);
       w.close();
     }
     if (std::rename(part.c_str(), file.c_str()) != 0)
@@ -310,26 +354,10 @@ namespace geompm
     }
     unsigned threads = 0;
     r.pod(threads);
-    for (double *d :
-         {&time_, &dt_, &plastic_work_, &gravity_work_, &external_work_, &initial_energy_,
-          &max_signal_speed_, &max_motion_speed_, &point_updates_, &interface_dissipation_,
-          &impact_dissipation_, &boundary_dissipation_, &transfer_dissipation_,
-          &averaging_dissipation_, &feed_column_x_, &mass_in_, &mass_out_, &energy_in_,
-          &energy_out_, &scene_.mpm.reference_velocity, &wall_before_, &compute_before_})
-      r.pod(*d);
-    r.pod(step_);
-    r.pod(contact_nodes_);
-    std::uint64_t u = 0;
-    r.pod(u);
-    fastest_point_ = u;
-    r.pod(u);
-    retired_ = u;
-    r.pod(next_point_id_);
-    r.pod(restarts_);
+    r.pod(wall_before_);
+    r.pod(compute_before_);
+    checkpoint_state(r);
     ++restarts_;
-    for (bool *b : {&non_finite_, &points_lost_, &left_through_wall_})
-      r.pod(*b);
-    points_io(r, points_);
     const std::size_t n = points_.size();
     for (const auto *a : {&points_.y, &points_.vx, &points_.vy, &points_.x0, &points_.y0,
                           &points_.mass, &points_.volume, &points_.sxx})
@@ -338,74 +366,6 @@ namespace geompm
     if (points_.material.size() != n || points_.id.size() != n ||
         points_.rate_buffer.size() != n * std::size_t(points_.rate_slots))
       r.fail("holds point arrays of different lengths");
-    std::uint64_t nr = 0;
-    r.pod(nr);
-    if (nr != rigid_.size())
-      r.fail("has " + std::to_string(nr) + " rigid bodies; expected " +
-             std::to_string(rigid_.size()));
-    for (auto &b : rigid_)
-      {
-        r.pod(b.v);
-        r.pod(b.displacement);
-        r.pod(b.impulse);
-        r.pod(b.impulse_time);
-        b.mapped = false; // a fixed body's arrays are mapped again at the next step
-      }
-    r.vec(rigid_points_.x);
-    r.vec(rigid_points_.y);
-    r.vec(rigid_points_.mass);
-    r.vec(rigid_points_.body);
-    std::uint64_t nc = 0;
-    r.pod(nc);
-    if (nc != rate_clock_.size())
-      r.fail("has " + std::to_string(nc) + " rate clocks; expected " +
-             std::to_string(rate_clock_.size()));
-    for (auto &c : rate_clock_)
-      {
-        unsigned window = 0;
-        r.pod(window);
-        if (window != c.window)
-          r.fail("has a rate window of " + std::to_string(window) + " steps; expected " +
-                 std::to_string(c.window));
-        r.pod(c.k);
-        r.pod(c.head);
-        r.pod(c.refresh);
-        r.pod(c.sum_dt);
-        r.vec(c.dt_ring);
-      }
-    bool with_output = false;
-    r.pod(with_output);
-    if (with_output && output_)
-      {
-        auto &o = *output_;
-        for (double *d : {&o.next_series, &o.next_snapshot, &o.last_series_time,
-                          &o.last_snapshot_time, &o.last_front_time, &o.rest_start,
-                          &o.steady_start})
-          r.pod(*d);
-        r.pod(o.snapshot_count);
-        r.pod(o.at_rest);
-        r.pod(o.steady);
-        r.pod(u);
-        o.window_first = u;
-        r.pod(u);
-        o.rows.assign(u, {});
-        for (auto &row : o.rows)
-          r.vec(row);
-        r.vec(o.front0);
-        r.vec(o.last_front);
-        r.vec(o.mass_rows);
-        for (auto *pvd : {&o.points_pvd, &o.grid_pvd})
-          {
-            r.pod(u);
-            std::vector<std::pair<double, std::string>> e(u);
-            for (auto &[t, name] : e)
-              {
-                r.pod(t);
-                r.str(name);
-              }
-            pvd->assign(std::move(e));
-          }
-      }
     if (threads != n_threads_)
       std::cout << "geompm: note: the checkpoint was written with " << threads
                 << " thread(s), the run goes on with " << n_threads_

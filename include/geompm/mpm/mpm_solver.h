@@ -283,5 +283,8 @@ namespace geompm
     /// masses and say whether the rates in and out have agreed long enough.
     bool steady_flow(Output &o) const;
     std::unique_ptr<Output> output_;
+    /// The fields of a checkpoint, written or read by @p io (checkpoint.cc).
+    template <class IO>
+    void checkpoint_state(IO &io);
   };
 } // namespace geompm
