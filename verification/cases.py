@@ -40,11 +40,14 @@ class Sweep:
         self.reference = reference
 
 
-def case(name, description, sweep=None):
+def case(name, description, sweep=None, quick_variant=True):
+    """Registers a case. quick_variant=False: the case has no CI variant of
+    its own (--quick refuses it, --all --quick leaves it out)."""
     def deco(fn):
         fn.case_name = name
         fn.description = description
         fn.sweep = sweep
+        fn.quick_variant = quick_variant
         CASES[name] = fn
         return fn
     return deco

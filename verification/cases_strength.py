@@ -154,7 +154,22 @@ def tbar_rate(ctx):
 
 @case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)")
 def tbar_softening(ctx):
-    n = 10 if ctx.quick else 80
+    softening_case(ctx, 10 if ctx.quick else 80)
+
+
+@case("tbar_softening_d40", "tbar_softening's full case at h = D/40 instead of D/80 "
+      "(five runs in about 2 h on 2 cores; no quick variant: tbar_softening's is its CI check)",
+      quick_variant=False)
+def tbar_softening_d40(ctx):
+    # VERIFICATION.md B sets h = D/80, about 3.4 h per run on this machine
+    # (theory 9.4): longer than one sitting, and a sitting's files do not
+    # outlive it here. D/40 is the finest resolution whose five runs fit in
+    # one; its result file says so and stands beside, not for, the D/80 case.
+    softening_case(ctx, 40)
+
+
+def softening_case(ctx, n):
+    """tbar_softening's runs (xi95 = inf ... 10) and their results at h = D/n."""
     # speed (issue 4: at most 4 h per full case on 2 cores): graded points
     # (half the points, N within 0.15 %) and, in the full case, 0.25 D/s
     # (J = 0.020; N within +0.3 / -0.2 % of 0.125 D/s at D/20, theory 9.4);
@@ -202,11 +217,11 @@ def tbar_softening(ctx):
 
 
 def softening_pictures(ctx, runs, n, window):
-    """tbar_softening_N.png (N - w/D of every xi95 beside its FE value) and
-    tbar_softening_strength.png (s_u/s_u0 of xi95 = 10 at w/D = 0.5, 1,
-    1.5, 2) into verification/results/ (suffix _quick for the CI variant)."""
+    """<case>_N.png (N - w/D of every xi95 beside its FE value) and
+    <case>_strength.png (s_u/s_u0 of xi95 = 10 at w/D = 0.5, 1, 1.5, 2)
+    into verification/results/ (suffix _quick for the CI variant)."""
     import plot_strength
-    tag = "tbar_softening" + ("_quick" if ctx.quick else "")
+    tag = ctx.case + ("_quick" if ctx.quick else "")
     try:
         series = [("xi95 = %s, h = D/%d" % (k, n),
                    os.path.join(runs[k].outdir, "series.csv"), SOFT_FE[k])
