@@ -158,7 +158,7 @@ def tbar_softening(ctx):
 
 
 @case("tbar_softening_d40", "tbar_softening's full case at h = D/40 instead of D/80 "
-      "(five runs in about 2 h on 2 cores; no quick variant: tbar_softening's is its CI check)",
+      "(five runs in about 2.5 h on 2 cores; no quick variant: tbar_softening's is its CI check)",
       quick_variant=False)
 def tbar_softening_d40(ctx):
     # VERIFICATION.md B sets h = D/80, about 3.4 h per run on this machine
