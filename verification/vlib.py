@@ -16,6 +16,7 @@ import datetime
 import json
 import math
 import os
+import re
 import subprocess
 import time
 
@@ -172,10 +173,15 @@ class Solver:
 
     def _current(self, outdir, name, command_line, prm_path):
         """outdir/name was written by a run of this command since the binary
-        and the parameter file last changed."""
+        and the parameter file last changed. The thread count (GEOMPM_THREADS,
+        -s MPM/Threads=N) does not count: it changes round-off, not the
+        model, and a --resume without the GEOMPM_THREADS of the runs it
+        collects would otherwise run them all again, emptying their folders
+        (each run's summary.json keeps the threads it ran on)."""
         try:
             with open(os.path.join(outdir, "command.txt")) as f:
-                if f.read().strip() != command_line:
+                if _without_threads(f.read().strip()) != \
+                        _without_threads(command_line):
                     return False
             t = os.path.getmtime(os.path.join(outdir, name))
             return t >= os.path.getmtime(self.binary) and \
@@ -282,6 +288,11 @@ class Solver:
                 res.returncode,
                 (", status '%s'" % status) if status else "", msg)
         return res
+
+
+def _without_threads(command_line):
+    """command_line without its -s MPM/Threads=N (see Solver._current)."""
+    return re.sub(r" -s '?MPM/Threads=\d+'?", "", command_line)
 
 
 def _quote(s):
