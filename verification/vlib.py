@@ -17,6 +17,7 @@ import json
 import math
 import os
 import re
+import shlex
 import subprocess
 import time
 
@@ -173,7 +174,8 @@ class Solver:
 
     def _current(self, outdir, name, command_line, prm_path):
         """outdir/name was written by a run of this command since the binary
-        and the parameter file last changed. The thread count (GEOMPM_THREADS,
+        last changed, and since the parameter file last changed or with the
+        entries it gives now (parameters.prm). The thread count (GEOMPM_THREADS,
         -s MPM/Threads=N) does not count: it changes round-off, not the
         model, and a --resume without the GEOMPM_THREADS of the runs it
         collects would otherwise run them all again, emptying their folders
@@ -184,10 +186,31 @@ class Solver:
                         _without_threads(command_line):
                     return False
             t = os.path.getmtime(os.path.join(outdir, name))
-            return t >= os.path.getmtime(self.binary) and \
-                t >= os.path.getmtime(prm_path)
+            if t < os.path.getmtime(self.binary):
+                return False
+            if t >= os.path.getmtime(prm_path):
+                return True
         except OSError:
             return False
+        # the parameter file changed since: the run is still current when
+        # its parameters.prm (every entry as the run read it) equals what
+        # the file and the -s overrides give now, so that an edited
+        # comment does not send hours of runs round again
+        return self._same_parameters(outdir, command_line)
+
+    def _same_parameters(self, outdir, command_line):
+        try:
+            with open(os.path.join(outdir, "parameters.prm")) as f:
+                used = _parameter_entries(f.read())
+            cmd = shlex.split(command_line)
+            # cmd = binary prm -o outdir [-s entry]...
+            listing = subprocess.run(
+                [cmd[0], "--print-parameters"] + cmd[1:2] + cmd[4:],
+                capture_output=True, text=True, timeout=120)
+        except (OSError, ValueError, subprocess.TimeoutExpired):
+            return False
+        return listing.returncode == 0 and \
+            used == _parameter_entries(listing.stdout)
 
     def _reusable(self, outdir, command_line, prm_path):
         if not self._current(outdir, "summary.json", command_line, prm_path):
@@ -293,6 +316,26 @@ class Solver:
 def _without_threads(command_line):
     """command_line without its -s MPM/Threads=N (see Solver._current)."""
     return re.sub(r" -s '?MPM/Threads=\d+'?", "", command_line)
+
+
+def _parameter_entries(listing):
+    """The entries of a parameter listing (geompm's parameters.prm, or
+    --print-parameters) as {"Section/Entry": value}, without those that do
+    not change the model: the output directory and the thread count."""
+    entries, path = {}, []
+    for line in listing.splitlines():
+        line = line.strip()
+        if line.startswith("subsection "):
+            path.append(line[len("subsection "):].strip())
+        elif line == "end" and path:
+            path.pop()
+        elif line.startswith("set "):
+            e = line[4:].split(" # default:")[0]
+            name, _, value = e.partition("=")
+            key = "/".join(path + [name.strip()])
+            if key not in ("Output/Directory", "MPM/Threads"):
+                entries[key] = value.strip()
+    return entries
 
 
 def _quote(s):

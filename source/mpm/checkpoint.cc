@@ -27,14 +27,21 @@ namespace geompm
 
     /// The entries of a parameter listing (ParameterHandler PRM format) as
     /// "Section/Entry = value", without those a restart may change: the
-    /// end of the run, the threads and the output entries that do not
-    /// change the state.
-    std::vector<std::string> state_parameters(const std::string &listing)
+    /// end of the run, the threads, the stability guard (so that a run the
+    /// guard stopped can be followed past the event with a raised guard) and
+    /// the output entries that do not change the state.
+    bool is_free_entry(const std::string &full_name)
     {
       static const std::vector<std::string> free_entries = {
         "Time/End time",          "Time/Maximum steps",        "MPM/Threads",
-        "Output/Directory",       "Output/Progress interval", "Output/Checkpoint interval",
-        "Output/Write final points"};
+        "MPM/Maximum speed",      "Output/Directory",          "Output/Progress interval",
+        "Output/Checkpoint interval", "Output/Write final points"};
+      return std::find(free_entries.begin(), free_entries.end(), full_name) !=
+             free_entries.end();
+    }
+
+    std::vector<std::string> state_parameters(const std::string &listing)
+    {
       std::vector<std::string> path, entries;
       std::istringstream       in(listing);
       std::string              line;
@@ -62,7 +69,7 @@ namespace geompm
               for (const auto &p : path)
                 full += p + "/";
               full += name;
-              if (std::find(free_entries.begin(), free_entries.end(), full) != free_entries.end())
+              if (is_free_entry(full))
                 continue;
               entries.push_back(full + " = " +
                                 (eq == std::string::npos ? std::string() : trim(e.substr(eq + 1))));
@@ -340,8 +347,10 @@ namespace geompm
     {
       std::vector<std::string> saved;
       std::istringstream       in(params);
+      // a checkpoint written before an entry became free still lists it
       for (std::string line; std::getline(in, line);)
-        saved.push_back(line);
+        if (!is_free_entry(line.substr(0, line.find(" = "))))
+          saved.push_back(line);
       const auto now = state_parameters(scene_.used_parameters);
       for (std::size_t i = 0; i < std::max(saved.size(), now.size()); ++i)
         if (i >= saved.size() || i >= now.size() || saved[i] != now[i])
@@ -349,8 +358,8 @@ namespace geompm
                  (i < saved.size() ? saved[i] : std::string("(no more entries)")) +
                  "', the scene has '" + (i < now.size() ? now[i] : std::string("(none)")) +
                  "'; expected the same parameter file and -s overrides (only Time/End time, "
-                 "Time/Maximum steps, MPM/Threads and Output entries that do not change the "
-                 "state may differ)");
+                 "Time/Maximum steps, MPM/Threads, MPM/Maximum speed and Output entries that "
+                 "do not change the state may differ)");
     }
     unsigned threads = 0;
     r.pod(threads);

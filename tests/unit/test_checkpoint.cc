@@ -141,8 +141,8 @@ TEST(Checkpoint, RestoredRunEqualsTheUninterruptedOneBitForBit)
 // The executable: the rate-dependent, softening T-bar at D/10 (rigid bar,
 // contact, surcharge, window rate history, volumetric averaging), on two
 // threads, stopped at Time/Maximum steps with a checkpoint and continued
-// with --restart, writes the same series.csv and points_final.csv as the
-// run at once; a restart with another parameter is refused naming it, and
+// with --restart (and another MPM/Maximum speed), writes the same series.csv
+// and points_final.csv as the run at once; a restart with another parameter is refused naming it, and
 // one without a checkpoint says what it needs.
 TEST(Checkpoint, RestartOfTheExecutableWritesTheSameSeriesAndPoints)
 {
@@ -178,7 +178,11 @@ TEST(Checkpoint, RestartOfTheExecutableWritesTheSameSeriesAndPoints)
   EXPECT_NE(read_file(dir + "_empty.log").find("cannot read the checkpoint"), std::string::npos)
     << read_file(dir + "_empty.log");
 
-  ASSERT_EQ(run_cli(common + " -o " + dir + "/parts --restart", dir + "_rest.log"), 0)
+  // the stability guard may differ (a run it stopped can be followed past
+  // the event); here it does not fire in either part
+  ASSERT_EQ(run_cli(common + " -o " + dir + "/parts --restart -s 'MPM/Maximum speed=5'",
+                    dir + "_rest.log"),
+            0)
     << read_file(dir + "_rest.log");
   EXPECT_NE(read_file(dir + "_rest.log").find("restart 1 from"), std::string::npos);
   const std::string series = read_file(dir + "/whole/series.csv");
