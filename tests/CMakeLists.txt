@@ -9,6 +9,12 @@ add_dependencies(unit_tests geompm)
 include(GoogleTest)
 gtest_discover_tests(unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# What verification/run --resume reuses (a changed comment or a raised
+# stability guard keeps a finished run; another entry does not)
+add_test(NAME vlib_resume
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/test_vlib.py $<TARGET_FILE:geompm>)
+set_tests_properties(vlib_resume PROPERTIES LABELS unit TIMEOUT 120)
+
 # Coarse variants of the verification cases (minutes in all).
 foreach(case bar_vibration two_disks objectivity geostatic
              tbar_smooth tbar_rough tbar_penalty stress_ppc

@@ -195,7 +195,8 @@ class Solver:
         # the parameter file changed since: the run is still current when
         # its parameters.prm (every entry as the run read it) equals what
         # the file and the -s overrides give now, so that an edited
-        # comment does not send hours of runs round again
+        # comment (or a raised MPM/Maximum speed) does not send hours of
+        # runs round again
         return self._same_parameters(outdir, command_line)
 
     def _same_parameters(self, outdir, command_line):
@@ -209,8 +210,20 @@ class Solver:
                 capture_output=True, text=True, timeout=120)
         except (OSError, ValueError, subprocess.TimeoutExpired):
             return False
-        return listing.returncode == 0 and \
-            used == _parameter_entries(listing.stdout)
+        if listing.returncode != 0:
+            return False
+        now = _parameter_entries(listing.stdout)
+        # the stability guard shapes nothing it did not stop: a run made
+        # under a guard g (>0) is the run under any higher guard, or none
+        guard = "MPM/Maximum speed"
+        g_used, g_now = used.pop(guard, "0"), now.pop(guard, "0")
+        try:
+            guard_ok = g_used == g_now or (
+                float(g_used) > 0 and
+                (float(g_now) == 0 or float(g_now) >= float(g_used)))
+        except ValueError:
+            guard_ok = False
+        return guard_ok and used == now
 
     def _reusable(self, outdir, command_line, prm_path):
         if not self._current(outdir, "summary.json", command_line, prm_path):
