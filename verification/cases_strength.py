@@ -18,6 +18,12 @@ RATE_REF_MPM = {"0": 10.30, "005": 12.81, "010": 15.31, "015": 17.65, "020": 20.
 SOFT_FE = {"inf": 9.95, "50": 8.99, "25": 8.21, "15": 7.17, "10": 6.37}
 
 
+def softening_key(xi95):
+    """The measured key of a softening T-bar run (VERIFICATION.md B):
+    N_xinf for no softening (xi95 = inf), N_xi50 ... N_xi10 otherwise."""
+    return "N_xinf" if xi95 == "inf" else "N_xi" + xi95
+
+
 def tbar_grid(n, depth_d):
     """Grid overrides for h = D/n, soil 5D wide and depth_d D deep."""
     return {"Grid/Number of cells": "%d, %d" % (5 * n, depth_d * n + max(2, n // 5)),
@@ -207,7 +213,7 @@ def softening_case(ctx, n):
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             runs[k] = r
             N[k] = steady_n(r)
-            ctx.measure("N_xi" + k, N[k], fe_target(ctx, SOFT_FE[k], 0.04, k == "inf"),
+            ctx.measure(softening_key(k), N[k], fe_target(ctx, SOFT_FE[k], 0.04, k == "inf"),
                         SOFT_FE[k])
     # softening must lower the resistance towards (not below) remoulded flow
     ctx.measure("softening_ratio_xi10", N.get("10", NAN) / N.get("inf", NAN),
@@ -321,7 +327,7 @@ def tbar_softening_fe(ctx):
                                    {"Materials/clay/Softening ductility xi95": k},
                                    w_end, window, primary=(k == keys[0]),
                                    per_element=per_element)
-            ctx.measure("N_xi" + k, N[k],
+            ctx.measure(softening_key(k), N[k],
                         REPORT if ctx.quick else between(SOFT_FE[k] * 0.97, SOFT_FE[k] * 1.03),
                         SOFT_FE[k])
     # softening lowers the resistance towards (not below) remoulded flow
