@@ -142,8 +142,8 @@ TEST(Checkpoint, RestoredRunEqualsTheUninterruptedOneBitForBit)
 // contact, surcharge, window rate history, volumetric averaging), on two
 // threads, stopped at Time/Maximum steps with a checkpoint and continued
 // with --restart (and another MPM/Maximum speed), writes the same series.csv
-// and points_final.csv as the run at once; a restart with another parameter is refused naming it, and
-// one without a checkpoint says what it needs.
+// and points_final.csv as the run at once; a restart with another parameter
+// is refused naming it, and one without a checkpoint says what it needs.
 TEST(Checkpoint, RestartOfTheExecutableWritesTheSameSeriesAndPoints)
 {
   const std::string prm = std::string(GEOMPM_SOURCE_DIR) + "/prm/tbar_rate.prm";
