@@ -36,32 +36,33 @@ def main():
         guard = [ln for ln in text.splitlines()
                  if ln.strip().startswith("set Maximum speed")]
         assert guard, "tbar_rate.prm sets no MPM/Maximum speed"
-        outdir = os.path.join(tmp, "run")
-        os.makedirs(outdir)
-        cmd = [binary, prm, "-o", outdir, "-s",
-               "Materials/clay/Rate parameter mu=0.2"]
-        line = " ".join(vlib._quote(c) for c in cmd)
-        # the run's own listing: what the executable read (a run writes
-        # parameters.prm in this format, with Output/Directory filled in)
-        listing = subprocess.run([binary, "--print-parameters", prm, "-s",
-                                  "Materials/clay/Rate parameter mu=0.2"],
-                                 capture_output=True, text=True, check=True)
-        entries = vlib._parameter_entries(listing.stdout)
-        check("the listing has the override",
+        coarse = ["-s", "Grid/Number of cells=50, 72", "-s", "Grid/Cell size=0.004",
+                  "-s", "Time/Maximum steps=1", "-s", "Output/Progress interval=0",
+                  "-s", "Materials/clay/Rate parameter mu=0.2"]
+
+        def one_step_run(name, extra=()):
+            """A one-step run into tmp/name, as Solver.run makes it: its
+            own parameters.prm and summary.json, and command.txt."""
+            outdir = os.path.join(tmp, name)
+            cmd = [binary, prm, "-o", outdir] + coarse + list(extra)
+            line = " ".join(vlib._quote(c) for c in cmd)
+            subprocess.run(cmd, capture_output=True, check=True)
+            with open(os.path.join(outdir, "command.txt"), "w") as f:
+                f.write(line + "\n")
+            return outdir, line
+
+        outdir, line = one_step_run("run")
+        with open(os.path.join(outdir, "parameters.prm")) as f:
+            entries = vlib._parameter_entries(f.read())
+        check("the run's listing has the override",
               entries.get("Materials/clay/Rate parameter mu"), "0.2")
-        check("the listing has no Output/Directory",
+        check("the run's listing has no Output/Directory",
               "Output/Directory" in entries, False)
-        with open(os.path.join(outdir, "parameters.prm"), "w") as f:
-            f.write(listing.stdout)
-        with open(os.path.join(outdir, "command.txt"), "w") as f:
-            f.write(line + "\n")
-        with open(os.path.join(outdir, "summary.json"), "w") as f:
-            f.write('{"status": "completed"}\n')
+        unguarded, _ = one_step_run("unguarded", ["-s", "MPM/Maximum speed=0"])
 
         solver = vlib.Solver(binary=binary, resume=True)
         check("unchanged file: reused",
               solver._reusable(outdir, line, prm) is not None, True)
-        time.sleep(0.05)
         with open(prm, "a") as f:
             f.write("# a comment added after the run\n")
         os.utime(prm, (time.time() + 10, time.time() + 10))
@@ -81,6 +82,13 @@ def main():
                   solver._same_parameters(
                       outdir, line + " -s 'MPM/Maximum speed=%g'" % value),
                   expected)
+        check("a run without a guard, now guarded: run again",
+              solver._same_parameters(unguarded, line), False)
+        listing = os.path.join(outdir, "parameters.prm")
+        os.utime(listing, (time.time() + 15, time.time() + 15))
+        check("parameters.prm newer than the summary: run again",
+              solver._same_parameters(outdir, line), False)
+        os.utime(listing, (time.time() - 15, time.time() - 15))
         with open(prm, "a") as f:
             f.write("subsection Time\n  set End time = 1.5\nend\n")
         os.utime(prm, (time.time() + 20, time.time() + 20))

@@ -197,11 +197,17 @@ class Solver:
         # the file and the -s overrides give now, so that an edited
         # comment (or a raised MPM/Maximum speed) does not send hours of
         # runs round again
-        return self._same_parameters(outdir, command_line)
+        return self._same_parameters(outdir, command_line, name)
 
-    def _same_parameters(self, outdir, command_line):
+    def _same_parameters(self, outdir, command_line, name="summary.json"):
         try:
-            with open(os.path.join(outdir, "parameters.prm")) as f:
+            listing_path = os.path.join(outdir, "parameters.prm")
+            # every start of the solver rewrites parameters.prm (a refused
+            # --restart too): it describes outdir/name only if older
+            if os.path.getmtime(listing_path) > \
+                    os.path.getmtime(os.path.join(outdir, name)):
+                return False
+            with open(listing_path) as f:
                 used = _parameter_entries(f.read())
             cmd = shlex.split(command_line)
             # cmd = binary prm -o outdir [-s entry]...
@@ -215,6 +221,8 @@ class Solver:
         now = _parameter_entries(listing.stdout)
         # the stability guard shapes nothing it did not stop: a run made
         # under a guard g (>0) is the run under any higher guard, or none
+        # (a restart may only raise it, checkpoint.cc, so parameters.prm
+        # has the highest guard the run ran under)
         guard = "MPM/Maximum speed"
         g_used, g_now = used.pop(guard, "0"), now.pop(guard, "0")
         try:

@@ -25,19 +25,42 @@ namespace geompm
     constexpr char          magic[8] = {'G', 'E', 'O', 'M', 'P', 'M', 'C', 'K'};
     constexpr std::uint32_t version  = 1;
 
+    /// The stability guard: a restart may raise it or switch it off (0), so
+    /// that a run it stopped can be followed past the event, but not lower
+    /// it or switch it on, since a lower guard might have stopped the part
+    /// already run. So the last guard of a run is the highest it ran under,
+    /// and the run is the run under that guard from the start (what
+    /// verification/run --resume relies on).
+    constexpr char guard_entry[] = "MPM/Maximum speed";
+
     /// The entries of a parameter listing (ParameterHandler PRM format) as
     /// "Section/Entry = value", without those a restart may change: the
-    /// end of the run, the threads, the stability guard (so that a run the
-    /// guard stopped can be followed past the event with a raised guard) and
-    /// the output entries that do not change the state.
+    /// end of the run, the threads and the output entries that do not
+    /// change the state. The guard stays in the list; read_checkpoint
+    /// compares it on its own.
     bool is_free_entry(const std::string &full_name)
     {
       static const std::vector<std::string> free_entries = {
         "Time/End time",          "Time/Maximum steps",        "MPM/Threads",
-        "MPM/Maximum speed",      "Output/Directory",          "Output/Progress interval",
-        "Output/Checkpoint interval", "Output/Write final points"};
+        "Output/Directory",       "Output/Progress interval",  "Output/Checkpoint interval",
+        "Output/Write final points"};
       return std::find(free_entries.begin(), free_entries.end(), full_name) !=
              free_entries.end();
+    }
+
+    /// The guard's value in a list of state_parameters(), removed from it
+    /// ("" where the list has none).
+    std::string take_guard(std::vector<std::string> &entries)
+    {
+      const std::string prefix = std::string(guard_entry) + " = ";
+      for (auto it = entries.begin(); it != entries.end(); ++it)
+        if (it->rfind(prefix, 0) == 0)
+          {
+            const std::string value = it->substr(prefix.size());
+            entries.erase(it);
+            return value;
+          }
+      return "";
     }
 
     std::vector<std::string> state_parameters(const std::string &listing)
@@ -347,19 +370,28 @@ namespace geompm
     {
       std::vector<std::string> saved;
       std::istringstream       in(params);
-      // a checkpoint written before an entry became free still lists it
       for (std::string line; std::getline(in, line);)
-        if (!is_free_entry(line.substr(0, line.find(" = "))))
-          saved.push_back(line);
-      const auto now = state_parameters(scene_.used_parameters);
+        saved.push_back(line);
+      auto now = state_parameters(scene_.used_parameters);
+      const std::string saved_guard = take_guard(saved);
+      take_guard(now);
       for (std::size_t i = 0; i < std::max(saved.size(), now.size()); ++i)
         if (i >= saved.size() || i >= now.size() || saved[i] != now[i])
           r.fail("was written for other parameters: it has '" +
                  (i < saved.size() ? saved[i] : std::string("(no more entries)")) +
                  "', the scene has '" + (i < now.size() ? now[i] : std::string("(none)")) +
                  "'; expected the same parameter file and -s overrides (only Time/End time, "
-                 "Time/Maximum steps, MPM/Threads, MPM/Maximum speed and Output entries that "
-                 "do not change the state may differ)");
+                 "Time/Maximum steps, MPM/Threads, a raised MPM/Maximum speed and Output "
+                 "entries that do not change the state may differ)");
+      const double old_guard = saved_guard.empty() ? 0. : std::stod(saved_guard);
+      const double new_guard = scene_.mpm.maximum_speed;
+      if (!(new_guard == old_guard || (old_guard > 0 && (new_guard == 0 || new_guard > old_guard))))
+        r.fail("was written under MPM/Maximum speed = " +
+               (saved_guard.empty() ? std::string("0") : saved_guard) +
+               (old_guard > 0 ? std::string("") : std::string(" (no guard)")) +
+               ", the scene has " + (std::ostringstream() << new_guard).str() +
+               ": a restart may raise the stability guard or switch it off (0), not lower it "
+               "or switch it on, since that guard might have stopped the part already run");
     }
     unsigned threads = 0;
     r.pod(threads);

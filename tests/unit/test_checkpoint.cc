@@ -178,8 +178,15 @@ TEST(Checkpoint, RestartOfTheExecutableWritesTheSameSeriesAndPoints)
   EXPECT_NE(read_file(dir + "_empty.log").find("cannot read the checkpoint"), std::string::npos)
     << read_file(dir + "_empty.log");
 
-  // the stability guard may differ (a run it stopped can be followed past
-  // the event); here it does not fire in either part
+  // the stability guard (0.2 m/s in tbar_rate.prm) may be raised, so that a
+  // run it stopped can be followed past the event, but not lowered: a lower
+  // guard might have stopped the part already run
+  EXPECT_EQ(run_cli(common + " -o " + dir + "/parts --restart -s 'MPM/Maximum speed=0.1'",
+                    dir + "_lower.log"),
+            2);
+  EXPECT_NE(read_file(dir + "_lower.log").find("not lower it"), std::string::npos)
+    << read_file(dir + "_lower.log");
+  // raised: here it does not fire in either part
   ASSERT_EQ(run_cli(common + " -o " + dir + "/parts --restart -s 'MPM/Maximum speed=5'",
                     dir + "_rest.log"),
             0)
