@@ -386,12 +386,17 @@ namespace geompm
       const double old_guard = saved_guard.empty() ? 0. : std::stod(saved_guard);
       const double new_guard = scene_.mpm.maximum_speed;
       if (!(new_guard == old_guard || (old_guard > 0 && (new_guard == 0 || new_guard > old_guard))))
-        r.fail("was written under MPM/Maximum speed = " +
-               (saved_guard.empty() ? std::string("0") : saved_guard) +
-               (old_guard > 0 ? std::string("") : std::string(" (no guard)")) +
-               ", the scene has " + (std::ostringstream() << new_guard).str() +
-               ": a restart may raise the stability guard or switch it off (0), not lower it "
-               "or switch it on, since that guard might have stopped the part already run");
+        {
+          std::ostringstream scene_guard;
+          scene_guard << new_guard;
+          r.fail("was written under MPM/Maximum speed = " +
+                 (saved_guard.empty() ? std::string("0") : saved_guard) +
+                 (old_guard > 0 ? std::string("") : std::string(" (no guard)")) +
+                 ", the scene has " + scene_guard.str() +
+                 ": a restart may raise the stability guard or switch it off (0), not lower "
+                 "it or switch it on, since that guard might have stopped the part already "
+                 "run");
+        }
     }
     unsigned threads = 0;
     r.pod(threads);
