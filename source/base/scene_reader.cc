@@ -125,10 +125,13 @@ namespace geompm
                         "USL (SPEC 1): L and x from the updated nodal velocity v**; "
                         "MUSL (Sulsky 1995): L from the point velocities mapped back "
                         "to the grid (one more transfer, less small-mass noise).");
-      prm.declare_entry("Volumetric averaging", "false", Patterns::Bool(),
-                        "Anti-locking for nearly incompressible soil: each point's "
-                        "volumetric strain rate tr(L) is replaced by the volume-weighted "
-                        "average over the points of its cell (B-bar-like).");
+      prm.declare_entry("Volumetric averaging", "false", Patterns::Selection("false|true|cell|nodal"),
+                        "Anti-locking for nearly incompressible soil: each point's mean "
+                        "stress (before the force transfer) and volumetric strain rate "
+                        "tr(L) are replaced by volume-weighted averages (B-bar-like). "
+                        "true = cell: over the points of its background cell; nodal: "
+                        "the shape-weighted mean of the averages at its nodes, which "
+                        "also reaches a point alone in its cell; false: off.");
       prm.declare_entry("FLIP fraction", "1", Patterns::Double(0, 1),
                         "Point velocity update: 1 = FLIP, 0 = PIC (or XPIC, see XPIC "
                         "order), between = blend.");
@@ -723,7 +726,12 @@ namespace geompm
       scene.mpm.flip_fraction      = prm.get_double("FLIP fraction");
       scene.mpm.xpic_order         = prm.get_integer("XPIC order");
       scene.mpm.musl               = prm.get("Update scheme") == "MUSL";
-      scene.mpm.volumetric_averaging = prm.get_bool("Volumetric averaging");
+      {
+        const std::string a = prm.get("Volumetric averaging");
+        scene.mpm.volumetric_averaging = a == "false" ? VolumetricAveraging::none :
+                                         a == "nodal" ? VolumetricAveraging::nodal :
+                                                        VolumetricAveraging::cell;
+      }
       scene.mpm.density_scaling    = prm.get_double("Density scaling factor");
       scene.mpm.reference_velocity = prm.get_double("Reference velocity");
       scene.mpm.sort_interval      = prm.get_integer("Sort interval");

@@ -20,6 +20,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <tuple>
 #include <sstream>
 #include <thread>
 
@@ -504,15 +505,23 @@ namespace geompm
 
   // ------------------------------------------------------------------ step
   template <class Shape>
-  inline std::size_t MpmSolver::stencil_of_point(const std::size_t p, double *Sx, double *dSx,
-                                                 double *Sy, double *dSy) const
+  inline std::size_t MpmSolver::stencil_at(const std::size_t p, const double x, const double y,
+                                           double *Sx, double *dSx, double *Sy,
+                                           double *dSy) const
   {
     const auto & P  = points_;
     const double lp = lp_of_body_[P.body[p]];
-    const int    ix = Shape::weights((P.x[p] - scene_.grid.origin[0]) * inv_h_, lp, Sx, dSx);
-    const int    iy = Shape::weights((P.y[p] - scene_.grid.origin[1]) * inv_h_, lp, Sy, dSy);
+    const int    ix = Shape::weights((x - scene_.grid.origin[0]) * inv_h_, lp, Sx, dSx);
+    const int    iy = Shape::weights((y - scene_.grid.origin[1]) * inv_h_, lp, Sy, dSy);
     return std::size_t(field_of_material_[P.material[p]]) * nodes_per_field_ +
            std::size_t(iy + 1) * row_ + std::size_t(ix + 1);
+  }
+
+  template <class Shape>
+  inline std::size_t MpmSolver::stencil_of_point(const std::size_t p, double *Sx, double *dSx,
+                                                 double *Sy, double *dSy) const
+  {
+    return stencil_at<Shape>(p, points_.x[p], points_.y[p], Sx, dSx, Sy, dSy);
   }
 
   template <class Shape>
@@ -917,12 +926,21 @@ namespace geompm
     std::vector<ChunkStats> stats(n_threads_);
     // Volumetric averaging (anti-locking): L is kept, its trace replaced by
     // the cell average before F, V and the stress are updated.
-    const bool averaging = scene_.mpm.volumetric_averaging && pass != g2p_velocity;
+    const bool averaging =
+      scene_.mpm.volumetric_averaging != VolumetricAveraging::none && pass != g2p_velocity;
+    const bool nodal_averaging =
+      averaging && scene_.mpm.volumetric_averaging == VolumetricAveraging::nodal;
     std::vector<std::size_t> cell_lo(n_threads_, std::numeric_limits<std::size_t>::max()),
       cell_hi(n_threads_, 0);
     if (averaging)
       {
-        prepare_cell_sums();
+        if (nodal_averaging)
+          {
+            start_position_.resize(2 * P.size());
+            nodal_value_.resize(P.size());
+          }
+        else
+          prepare_cell_sums();
         velocity_gradient_.resize(4 * P.size());
       }
     // F <- (I + dt L) F, V <- det(I + dt L) V, then the stress
@@ -985,7 +1003,7 @@ namespace geompm
       // end: cell_lo[k], cell_hi[k] of the threads share a cache line, and
       // writing them per point made 2 threads slower than 1 (false sharing)
       std::size_t my_cell_lo = std::numeric_limits<std::size_t>::max(), my_cell_hi = 0;
-      double *    acc = averaging ? cell_sums_[k].data() : nullptr;
+      double *    acc = averaging && !nodal_averaging ? cell_sums_[k].data() : nullptr;
       for (std::size_t p = b; p < e; ++p)
         {
           const std::size_t base = stencil_of_point<Shape>(p, Sx, dSx, Sy, dSy);
@@ -1044,7 +1062,17 @@ namespace geompm
                                  (vx * vx + vy * vy - P.vx[p] * P.vx[p] - P.vy[p] * P.vy[p]);
           P.vx[p]         = vx;
           P.vy[p]         = vy;
-          if (averaging)
+          if (nodal_averaging)
+            {
+              // the nodal mean takes the weights of the start of the step,
+              // those of the stress averaging and of L
+              start_position_[p]            = P.x[p];
+              start_position_[P.size() + p] = P.y[p];
+              nodal_value_[p]               = L[0] + L[3];
+              for (int q = 0; q < 4; ++q)
+                velocity_gradient_[4 * p + q] = L[q];
+            }
+          else if (averaging)
             {
               // cell of the point at the start of the step, as the mean
               // stress averaging of this step found it (average_mean_stress
@@ -1093,7 +1121,21 @@ namespace geompm
       cell_hi[k] = my_cell_hi;
     });
 
-    if (averaging)
+    if (nodal_averaging)
+      {
+        nodal_volume_mean<Shape>(start_position_.data(), start_position_.data() + P.size(),
+                                 nodal_value_.data());
+        for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+          ChunkStats st = stats[k];
+          for (std::size_t p = b; p < e; ++p)
+            {
+              const double *Lp = &velocity_gradient_[4 * p];
+              update_state(p, Lp, st, dt * (nodal_value_[p] - (Lp[0] + Lp[3])));
+            }
+          stats[k] = st;
+        });
+      }
+    else if (averaging)
       {
         const auto [lo, hi] = reduce_cell_sums(cell_lo, cell_hi);
         const double *sum   = cell_sums_[0].data();
@@ -1181,49 +1223,161 @@ namespace geompm
       sum[2 * c] = sum[2 * c + 1] = 0.;
   }
 
+  template <class Shape>
+  void MpmSolver::nodal_volume_mean(const double *px, const double *py, double *value)
+  {
+    // The nodal form of the averaging (theory 9.3): a_i = sum_q S_iq V_q v_q /
+    // sum_q S_iq V_q at each node of a field, then v_p = sum_i S_ip a_i. The
+    // operator is symmetric in the V-weighted inner product, so the pair
+    // (mean stress, volumetric rate) stays the transpose of one another as
+    // the cell form is, and it reaches a point alone in its cell.
+    auto &            P = points_;
+    constexpr int     S = Shape::stencil;
+    const std::size_t n_nodes = nodes_.size() / node_stride;
+    nodal_sums_.resize(n_threads_);
+    for (auto &a : nodal_sums_)
+      if (a.size() != 2 * n_nodes)
+        a.assign(2 * n_nodes, 0.);
+    std::vector<std::pair<std::size_t, std::size_t>> range(n_threads_);
+    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+      double *    acc = nodal_sums_[k].data();
+      std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
+      double      Sx[S], dSx[S], Sy[S], dSy[S];
+      for (std::size_t p = b; p < e; ++p)
+        {
+          const double V = P.volume[p];
+          if (!(V > 0))
+            continue;
+          const std::size_t base = stencil_at<Shape>(p, px[p], py[p], Sx, dSx, Sy, dSy);
+          const double      Vv   = V * value[p];
+          for (int j = 0; j < S; ++j)
+            for (int i = 0; i < S; ++i)
+              {
+                const double      w = Sx[i] * Sy[j];
+                const std::size_t n = base + std::size_t(j) * row_ + std::size_t(i);
+                acc[2 * n] += w * Vv;
+                acc[2 * n + 1] += w * V;
+              }
+          lo = std::min(lo, base);
+          hi = std::max(hi, base + std::size_t(S - 1) * row_ + S - 1);
+        }
+      range[k] = {lo, hi};
+    });
+    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
+    for (const auto &[lo, hi] : range)
+      if (lo <= hi)
+        {
+          first = std::min(first, lo);
+          last  = std::max(last, hi);
+        }
+    if (first > last)
+      return;
+    double *sum = nodal_sums_[0].data();
+    for (unsigned k = 1; k < n_threads_; ++k)
+      {
+        double *own = nodal_sums_[k].data();
+        for (std::size_t n = range[k].first; n <= range[k].second && range[k].first <= range[k].second; ++n)
+          {
+            sum[2 * n] += own[2 * n];
+            sum[2 * n + 1] += own[2 * n + 1];
+            own[2 * n] = own[2 * n + 1] = 0.;
+          }
+      }
+    for (std::size_t n = first; n <= last; ++n)
+      if (sum[2 * n + 1] > 0)
+        sum[2 * n] /= sum[2 * n + 1];
+    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned, std::size_t b, std::size_t e) {
+      double Sx[S], dSx[S], Sy[S], dSy[S];
+      for (std::size_t p = b; p < e; ++p)
+        {
+          if (!(P.volume[p] > 0))
+            continue;
+          const std::size_t base = stencil_at<Shape>(p, px[p], py[p], Sx, dSx, Sy, dSy);
+          double            a = 0, wsum = 0; // wsum = 1 (partition of unity)
+          for (int j = 0; j < S; ++j)
+            for (int i = 0; i < S; ++i)
+              {
+                const double      w = Sx[i] * Sy[j];
+                const std::size_t n = base + std::size_t(j) * row_ + std::size_t(i);
+                if (sum[2 * n + 1] > 0)
+                  {
+                    a += w * sum[2 * n];
+                    wsum += w;
+                  }
+              }
+          if (wsum > 0)
+            value[p] = a / wsum;
+        }
+    });
+    std::fill(nodal_sums_[0].begin() + 2 * first, nodal_sums_[0].begin() + 2 * (last + 1), 0.);
+  }
+
+  template <class Shape>
   void MpmSolver::average_mean_stress()
   {
     // The pressure that the force transfer sees is the volume-weighted mean
-    // over the cell's points, as the volumetric strain rate in
-    // grid_to_points: the pair is the B-bar idea per cell, and averaging
-    // only the strain rate (an operator that is not the transpose of the
-    // force transfer) created energy in the T-bar at h = D/20.
+    // over the cell's points (or through the nodes), as the volumetric
+    // strain rate in grid_to_points: the pair is the B-bar idea, and
+    // averaging only the strain rate (an operator that is not the
+    // transpose of the force transfer) created energy in the T-bar at
+    // h = D/20.
     auto &       P  = points_;
     const double x0 = scene_.grid.origin[0], y0 = scene_.grid.origin[1];
-    prepare_cell_sums();
-    std::vector<std::size_t> cell_lo(n_threads_), cell_hi(n_threads_);
-    for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
-      double *    acc = cell_sums_[k].data();
-      std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
-      for (std::size_t p = b; p < e; ++p)
-        {
-          const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
-          const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
-          const std::size_t c = std::size_t(cy) * nx_ + cx;
-          point_cell_[p]      = static_cast<std::uint32_t>(c);
-          acc[2 * c] += P.volume[p] * (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
-          acc[2 * c + 1] += P.volume[p];
-          lo = std::min(lo, c);
-          hi = std::max(hi, c);
-        }
-      cell_lo[k] = lo;
-      cell_hi[k] = hi;
-    });
-    const auto [first, last] = reduce_cell_sums(cell_lo, cell_hi);
-    const double *sum       = cell_sums_[0].data();
-    // Replacing each point's pressure p by the cell mean removes the
-    // volumetric elastic energy of its scatter, sum V (p^2 - mean^2)/(2K)
-    // >= 0 per cell (equal K): averaging_dissipation
+    const bool   nodal = scene_.mpm.volumetric_averaging == VolumetricAveraging::nodal;
+    std::size_t  first = 1, last = 0;
+    if (nodal)
+      {
+        nodal_value_.resize(P.size());
+        for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned, std::size_t b, std::size_t e) {
+          for (std::size_t p = b; p < e; ++p)
+            nodal_value_[p] = (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+        });
+        nodal_volume_mean<Shape>(P.x.data(), P.y.data(), nodal_value_.data());
+      }
+    else
+      {
+        prepare_cell_sums();
+        std::vector<std::size_t> cell_lo(n_threads_), cell_hi(n_threads_);
+        for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+          double *    acc = cell_sums_[k].data();
+          std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
+          for (std::size_t p = b; p < e; ++p)
+            {
+              const int cx = std::clamp(int((P.x[p] - x0) * inv_h_), 0, int(nx_) - 1);
+              const int cy = std::clamp(int((P.y[p] - y0) * inv_h_), 0, int(ny_) - 1);
+              const std::size_t c = std::size_t(cy) * nx_ + cx;
+              point_cell_[p]      = static_cast<std::uint32_t>(c);
+              acc[2 * c] += P.volume[p] * (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+              acc[2 * c + 1] += P.volume[p];
+              lo = std::min(lo, c);
+              hi = std::max(hi, c);
+            }
+          cell_lo[k] = lo;
+          cell_hi[k] = hi;
+        });
+        std::tie(first, last) = reduce_cell_sums(cell_lo, cell_hi);
+      }
+    const double *sum = nodal ? nullptr : cell_sums_[0].data();
+    // Replacing each point's pressure p by the mean removes the volumetric
+    // elastic energy of its scatter, sum V (p^2 - mean^2)/(2K) >= 0 (equal
+    // K; per cell, or over the grid for the nodal form by Jensen's
+    // inequality twice): averaging_dissipation
     std::vector<double> lost(n_threads_, 0.);
     for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
       double own_lost = 0;
       for (std::size_t p = b; p < e; ++p)
         {
-          const std::size_t c    = point_cell_[p];
-          const double      own  = (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
-          // a cell of retired (zero-volume) points only keeps its own
-          const double      mean = sum[2 * c + 1] > 0 ? sum[2 * c] / sum[2 * c + 1] : own;
-          const double      d    = mean - own;
+          const double own = (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+          double       mean;
+          if (nodal)
+            mean = nodal_value_[p];
+          else
+            {
+              const std::size_t c = point_cell_[p];
+              // a cell of retired (zero-volume) points only keeps its own
+              mean = sum[2 * c + 1] > 0 ? sum[2 * c] / sum[2 * c + 1] : own;
+            }
+          const double d = mean - own;
           own_lost += P.volume[p] * (own * own - mean * mean) /
                       (2. * modulus_factor(p) * materials_.spec(P.material[p]).bulk_modulus());
           P.sxx[p] += d;
@@ -1232,7 +1386,8 @@ namespace geompm
         }
       lost[k] = own_lost;
     });
-    clear_cell_sums(first, last);
+    if (!nodal)
+      clear_cell_sums(first, last);
     for (const double l : lost)
       averaging_dissipation_ += l;
   }
@@ -1261,8 +1416,8 @@ namespace geompm
         rate_clock_[m].begin_step(dt);
     for (auto &r : rigid_)
       r.v = r.velocity(time_ + 0.5 * dt);
-    if (scene_.mpm.volumetric_averaging)
-      average_mean_stress();
+    if (scene_.mpm.volumetric_averaging != VolumetricAveraging::none)
+      gimp ? average_mean_stress<GimpShape>() : average_mean_stress<LinearShape>();
     gimp ? points_to_grid<GimpShape>() : points_to_grid<LinearShape>();
     if (!rigid_.empty())
       gimp ? rigid_points_to_grid<GimpShape>() : rigid_points_to_grid<LinearShape>();

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 
@@ -699,4 +700,75 @@ TEST(Solver, TwoThreadsGiveTheOneThreadSofteningTBar)
   EXPECT_NEAR(two.at("tbar_Ny"), one.at("tbar_Ny"), 1e-9 * one.at("tbar_Ny"));
   EXPECT_NEAR(two.at("interface_dissipation"), one.at("interface_dissipation"),
               1e-9 * one.at("interface_dissipation"));
+}
+
+namespace
+{
+  /// A block of one point per cell (each point alone in its cell), at rest
+  /// under a uniform pressure of 1 kPa but for one point at 11 kPa, after
+  /// one step of 1e-12 s (too short for its forces to move anything) with
+  /// the given volumetric averaging; returns the solver.
+  std::unique_ptr<MpmSolver> one_point_pressure_step(VolumetricAveraging averaging,
+                                                     unsigned threads, std::size_t &peak)
+  {
+    Scene s                     = block_scene(1e6, 1000, 0);
+    s.bodies[0].points_per_cell = 1;
+    s.mpm.volumetric_averaging  = averaging;
+    s.mpm.threads               = threads;
+    s.time.fixed_time_step      = 1e-12;
+    auto solver                 = std::make_unique<MpmSolver>(s);
+    solver->initialise();
+    auto &P = solver->points();
+    // the point of the cell [0.4, 0.5] x [0.3, 0.4], in the block's top row
+    for (std::size_t p = 0; p < P.size(); ++p)
+      if (std::abs(P.x[p] - 0.45) < 1e-9 && std::abs(P.y[p] - 0.35) < 1e-9)
+        peak = p;
+    for (std::size_t p = 0; p < P.size(); ++p)
+      P.sxx[p] = P.syy[p] = P.szz[p] = p == peak ? -11e3 : -1e3;
+    solver->advance();
+    return solver;
+  }
+} // namespace
+
+TEST(Solver, NodalAveragingReachesAPointAloneInItsCell)
+{
+  // The cell form cannot change the pressure of a point alone in its cell;
+  // the nodal form takes it towards its neighbours', keeps sum V p (the
+  // shape functions are a partition of unity), and counts the volumetric
+  // elastic energy it removes, sum V (p^2 - pbar^2)/(2K) > 0.
+  std::size_t peak = 8;
+  const auto  cell = one_point_pressure_step(VolumetricAveraging::cell, 1, peak);
+  const auto &C    = cell->points();
+  ASSERT_EQ(C.size(), 8u); // 4 x 2 cells of one point
+  ASSERT_LT(peak, C.size());
+  EXPECT_NEAR(C.sxx[peak], -11e3, 1e-3);
+  EXPECT_NEAR(cell->totals().averaging_dissipation, 0., 1e-15);
+
+  const auto  nodal = one_point_pressure_step(VolumetricAveraging::nodal, 1, peak);
+  const auto &P     = nodal->points();
+  double      before = 0, after = 0, lost = 0;
+  const double K      = 1e6 / (3 * (1 - 2 * 0.25)); // E/(3(1 - 2 nu))
+  for (std::size_t p = 0; p < P.size(); ++p)
+    {
+      const double own   = p == peak ? -11e3 : -1e3;
+      const double pbar  = (P.sxx[p] + P.syy[p] + P.szz[p]) / 3.;
+      before += P.volume[p] * own;
+      after += P.volume[p] * pbar;
+      lost += P.volume[p] * (own * own - pbar * pbar) / (2 * K);
+      EXPECT_LT(pbar, -1e3 + 1e-3) << p; // no point less compressed than the rest
+    }
+  // at the cell centre (l_p = h/2) a point weights its four corner nodes by
+  // 1/4: the two below it average four points, (-11 - 3 x 1)/4 kPa, the two
+  // on the block's top face two points, (-11 - 1)/2 kPa
+  EXPECT_NEAR(P.sxx[peak], 0.25 * (2 * -3.5e3 + 2 * -6e3), 1e-3);
+  EXPECT_NEAR(after, before, 1e-9 * std::abs(before));
+  EXPECT_GT(lost, 0.);
+  EXPECT_NEAR(nodal->totals().averaging_dissipation, lost, 1e-9 * lost);
+
+  // two threads split the points and sum their nodes: the same result
+  std::size_t peak2 = 8;
+  const auto  two   = one_point_pressure_step(VolumetricAveraging::nodal, 2, peak2);
+  ASSERT_EQ(peak2, peak);
+  for (std::size_t p = 0; p < P.size(); ++p)
+    EXPECT_NEAR(two->points().sxx[p], P.sxx[p], 1e-9) << p;
 }

@@ -36,6 +36,16 @@ namespace geompm
     gimp ///< uGIMP, l_p = h / (2 n_ppc)
   };
 
+  /// Anti-locking volumetric averaging (theory 9.3): off, over the points
+  /// of each background cell, or through the nodes (a point takes the
+  /// shape-weighted mean of its nodes' volume-weighted means).
+  enum class VolumetricAveraging
+  {
+    none,
+    cell,
+    nodal
+  };
+
   enum class MaterialType
   {
     elastic,
@@ -175,7 +185,7 @@ namespace geompm
     /// XPIC(m) (Hammerquist & Nairn 2017)
     unsigned          xpic_order           = 1;
     bool              musl                 = false; ///< MUSL instead of USL
-    bool              volumetric_averaging = false; ///< cell-averaged tr(L), anti-locking
+    VolumetricAveraging volumetric_averaging = VolumetricAveraging::none; ///< anti-locking
     double            density_scaling      = 1;
     double            reference_velocity   = 0;
     unsigned          sort_interval        = 20;

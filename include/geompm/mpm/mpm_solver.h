@@ -106,6 +106,10 @@ namespace geompm
     template <class Shape>
     std::size_t stencil_of_point(std::size_t p, double *Sx, double *dSx, double *Sy,
                                  double *dSy) const;
+    /// The same at the position (x, y) instead of the point's own.
+    template <class Shape>
+    std::size_t stencil_at(std::size_t p, double x, double y, double *Sx, double *dSx,
+                           double *Sy, double *dSy) const;
     template <class Shape>
     void points_to_grid();
     void integrate_grid(double dt);
@@ -144,7 +148,14 @@ namespace geompm
     /// correction, velocity only, so that L obeys the contact too).
     void geo_contact(double dt, unsigned slot = 1);
     void move_rigid_bodies(double dt);
+    template <class Shape>
     void average_mean_stress();
+    /// Nodal volumetric averaging (theory 9.3): value[p] <- sum_i S_ip a_i,
+    /// a_i = sum_q S_iq V_q value[q] / sum_q S_iq V_q, with the shape weights
+    /// at the positions (px, py) and the volumes of the points (a point of
+    /// zero volume keeps its own value).
+    template <class Shape>
+    void nodal_volume_mean(const double *px, const double *py, double *value);
     /// Retire the points that crossed a free face this step: count their
     /// mass and energy out and make them inert until the next sort removes
     /// them (a sort per step of outflow cost a quarter of slide_impact).
@@ -250,6 +261,10 @@ namespace geompm
     std::vector<std::vector<double>> cell_sums_;
     std::vector<double>              velocity_gradient_;
     std::vector<std::uint32_t>       point_cell_;
+    /// nodal averaging: per-thread node sums (2 per node), the per-point
+    /// value averaged and the start-of-step positions (2 per point)
+    std::vector<std::vector<double>> nodal_sums_;
+    std::vector<double>              nodal_value_, start_position_;
     std::vector<double>       wave_speed_;   // per material
     std::vector<MaterialType> kind_;         // per material
     std::vector<char>         variable_strength_; // per material: s_u not constant
