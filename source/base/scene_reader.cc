@@ -129,9 +129,10 @@ namespace geompm
                         "Anti-locking for nearly incompressible soil: each point's mean "
                         "stress (before the force transfer) and volumetric strain rate "
                         "tr(L) are replaced by volume-weighted averages (B-bar-like). "
-                        "true = cell: over the points of its background cell; nodal: "
-                        "the shape-weighted mean of the averages at its nodes, which "
-                        "also reaches a point alone in its cell; false: off.");
+                        "true = cell: over the points of its background cell; nodal "
+                        "(experimental): the shape-weighted mean of the averages at its "
+                        "nodes, which also reaches a point alone in its cell but went "
+                        "unstable on the smooth T-bar at D/20 (theory 9.3); false: off.");
       prm.declare_entry("FLIP fraction", "1", Patterns::Double(0, 1),
                         "Point velocity update: 1 = FLIP, 0 = PIC (or XPIC, see XPIC "
                         "order), between = blend.");

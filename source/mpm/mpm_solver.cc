@@ -20,9 +20,9 @@
 #include <limits>
 #include <map>
 #include <set>
-#include <tuple>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 namespace geompm
 {
