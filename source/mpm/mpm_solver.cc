@@ -1137,7 +1137,7 @@ namespace geompm
       }
     else if (averaging)
       {
-        const auto [lo, hi] = reduce_cell_sums(cell_lo, cell_hi);
+        const auto [lo, hi] = reduce_thread_sums(cell_sums_, cell_lo, cell_hi);
         const double *sum   = cell_sums_[0].data();
         for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
           ChunkStats st = stats[k]; // a local copy (no false sharing), stored back
@@ -1190,11 +1190,13 @@ namespace geompm
   }
 
   std::pair<std::size_t, std::size_t>
-  MpmSolver::reduce_cell_sums(const std::vector<std::size_t> &lo,
-                              const std::vector<std::size_t> &hi)
+  MpmSolver::reduce_thread_sums(std::vector<std::vector<double>> &sums,
+                                const std::vector<std::size_t> &lo,
+                                const std::vector<std::size_t> &hi)
   {
-    // add the thread-private sums of threads 1.. into thread 0's (and zero
-    // them); returns the cell range [first, last] that holds sums
+    // add the thread-private sums (2 per cell or node) of threads 1.. into
+    // thread 0's (and zero them); returns the range [first, last] that
+    // holds sums
     std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
     for (unsigned k = 0; k < n_threads_; ++k)
       if (lo[k] <= hi[k])
@@ -1202,10 +1204,10 @@ namespace geompm
           first = std::min(first, lo[k]);
           last  = std::max(last, hi[k]);
         }
-    double *sum = cell_sums_[0].data();
+    double *sum = sums[0].data();
     for (unsigned k = 1; k < n_threads_; ++k)
       {
-        double *own = cell_sums_[k].data();
+        double *own = sums[k].data();
         for (std::size_t c = lo[k]; c <= hi[k] && lo[k] <= hi[k]; ++c)
           {
             sum[2 * c] += own[2 * c];
@@ -1238,7 +1240,7 @@ namespace geompm
     for (auto &a : nodal_sums_)
       if (a.size() != 2 * n_nodes)
         a.assign(2 * n_nodes, 0.);
-    std::vector<std::pair<std::size_t, std::size_t>> range(n_threads_);
+    std::vector<std::size_t> node_lo(n_threads_), node_hi(n_threads_);
     for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
       double *    acc = nodal_sums_[k].data();
       std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
@@ -1261,28 +1263,13 @@ namespace geompm
           lo = std::min(lo, base);
           hi = std::max(hi, base + std::size_t(S - 1) * row_ + S - 1);
         }
-      range[k] = {lo, hi};
+      node_lo[k] = lo;
+      node_hi[k] = hi;
     });
-    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
-    for (const auto &[lo, hi] : range)
-      if (lo <= hi)
-        {
-          first = std::min(first, lo);
-          last  = std::max(last, hi);
-        }
+    const auto [first, last] = reduce_thread_sums(nodal_sums_, node_lo, node_hi);
     if (first > last)
       return;
     double *sum = nodal_sums_[0].data();
-    for (unsigned k = 1; k < n_threads_; ++k)
-      {
-        double *own = nodal_sums_[k].data();
-        for (std::size_t n = range[k].first; n <= range[k].second && range[k].first <= range[k].second; ++n)
-          {
-            sum[2 * n] += own[2 * n];
-            sum[2 * n + 1] += own[2 * n + 1];
-            own[2 * n] = own[2 * n + 1] = 0.;
-          }
-      }
     for (std::size_t n = first; n <= last; ++n)
       if (sum[2 * n + 1] > 0)
         sum[2 * n] /= sum[2 * n + 1];
@@ -1355,7 +1342,7 @@ namespace geompm
           cell_lo[k] = lo;
           cell_hi[k] = hi;
         });
-        std::tie(first, last) = reduce_cell_sums(cell_lo, cell_hi);
+        std::tie(first, last) = reduce_thread_sums(cell_sums_, cell_lo, cell_hi);
       }
     const double *sum = nodal ? nullptr : cell_sums_[0].data();
     // Replacing each point's pressure p by the mean removes the volumetric

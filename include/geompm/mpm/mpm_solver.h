@@ -170,8 +170,12 @@ namespace geompm
     /// averaging: size them, add threads 1.. into thread 0 over the cells
     /// each touched (returns the range), and zero thread 0's range.
     void prepare_cell_sums();
-    std::pair<std::size_t, std::size_t> reduce_cell_sums(const std::vector<std::size_t> &lo,
-                                                         const std::vector<std::size_t> &hi);
+    /// Add the thread-private pair sums (2 per cell or node) of threads 1..
+    /// into thread 0's over the range [lo[k], hi[k]] each touched, zeroing
+    /// theirs; returns the union range.
+    std::pair<std::size_t, std::size_t>
+    reduce_thread_sums(std::vector<std::vector<double>> &sums,
+                       const std::vector<std::size_t> &lo, const std::vector<std::size_t> &hi);
     void clear_cell_sums(std::size_t first, std::size_t last);
     double max_wave_speed() const;
     void check_state();
