@@ -1062,29 +1062,30 @@ namespace geompm
                                  (vx * vx + vy * vy - P.vx[p] * P.vx[p] - P.vy[p] * P.vy[p]);
           P.vx[p]         = vx;
           P.vy[p]         = vy;
-          if (nodal_averaging)
+          if (averaging)
             {
-              // the nodal mean takes the weights of the start of the step,
-              // those of the stress averaging and of L
-              start_position_[p]            = P.x[p];
-              start_position_[P.size() + p] = P.y[p];
-              nodal_value_[p]               = L[0] + L[3];
               for (int q = 0; q < 4; ++q)
                 velocity_gradient_[4 * p + q] = L[q];
-            }
-          else if (averaging)
-            {
-              // cell of the point at the start of the step, as the mean
-              // stress averaging of this step found it (average_mean_stress
-              // runs first and no point has moved since); its volumetric
-              // rate enters the cell average (volume weighted)
-              const std::size_t cell = point_cell_[p];
-              acc[2 * cell] += P.volume[p] * (L[0] + L[3]);
-              acc[2 * cell + 1] += P.volume[p];
-              my_cell_lo = std::min(my_cell_lo, cell);
-              my_cell_hi = std::max(my_cell_hi, cell);
-              for (int q = 0; q < 4; ++q)
-                velocity_gradient_[4 * p + q] = L[q];
+              if (nodal_averaging)
+                {
+                  // the nodal mean takes the weights of the start of the
+                  // step, those of the stress averaging and of L
+                  start_position_[p]            = P.x[p];
+                  start_position_[P.size() + p] = P.y[p];
+                  nodal_value_[p]               = L[0] + L[3];
+                }
+              else
+                {
+                  // cell of the point at the start of the step, as the mean
+                  // stress averaging of this step found it (average_mean_stress
+                  // runs first and no point has moved since); its volumetric
+                  // rate enters the cell average (volume weighted)
+                  const std::size_t cell = point_cell_[p];
+                  acc[2 * cell] += P.volume[p] * (L[0] + L[3]);
+                  acc[2 * cell + 1] += P.volume[p];
+                  my_cell_lo = std::min(my_cell_lo, cell);
+                  my_cell_hi = std::max(my_cell_hi, cell);
+                }
             }
           const double ux = dt * vpx, uy = dt * vpy;
           const double motion2 = vpx * vpx + vpy * vpy;
@@ -1121,36 +1122,39 @@ namespace geompm
       cell_hi[k] = my_cell_hi;
     });
 
-    if (nodal_averaging)
+    if (averaging)
       {
-        nodal_volume_mean<Shape>(start_position_.data(), start_position_.data() + P.size(),
-                                 nodal_value_.data());
-        for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
-          ChunkStats st = stats[k];
-          for (std::size_t p = b; p < e; ++p)
-            {
-              const double *Lp = &velocity_gradient_[4 * p];
-              update_state(p, Lp, st, dt * (nodal_value_[p] - (Lp[0] + Lp[3])));
-            }
-          stats[k] = st;
-        });
-      }
-    else if (averaging)
-      {
-        const auto [lo, hi] = reduce_thread_sums(cell_sums_, cell_lo, cell_hi);
-        const double *sum   = cell_sums_[0].data();
+        // the averaged trace of L: through the nodes, or the cell mean
+        std::size_t   lo = 1, hi = 0;
+        const double *sum = nullptr;
+        if (nodal_averaging)
+          nodal_volume_mean<Shape>(start_position_.data(), start_position_.data() + P.size(),
+                                   nodal_value_.data());
+        else
+          {
+            std::tie(lo, hi) = reduce_thread_sums(cell_sums_, cell_lo, cell_hi);
+            sum              = cell_sums_[0].data();
+          }
         for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
           ChunkStats st = stats[k]; // a local copy (no false sharing), stored back
           for (std::size_t p = b; p < e; ++p)
             {
               const double *Lp  = &velocity_gradient_[4 * p];
-              const std::size_t c = point_cell_[p];
-              const double mean = sum[2 * c + 1] > 0 ? sum[2 * c] / sum[2 * c + 1] : Lp[0] + Lp[3];
-              update_state(p, Lp, st, dt * (mean - (Lp[0] + Lp[3])));
+              const double  own = Lp[0] + Lp[3];
+              double        mean;
+              if (nodal_averaging)
+                mean = nodal_value_[p];
+              else
+                {
+                  const std::size_t c = point_cell_[p];
+                  mean = sum[2 * c + 1] > 0 ? sum[2 * c] / sum[2 * c + 1] : own;
+                }
+              update_state(p, Lp, st, dt * (mean - own));
             }
           stats[k] = st;
         });
-        clear_cell_sums(lo, hi);
+        if (!nodal_averaging)
+          clear_cell_sums(lo, hi);
       }
 
     max_signal_speed_ = 0;
