@@ -62,6 +62,27 @@ namespace geompm
       const int j0 = std::max(0, -1 - iy), j1 = std::min(S, int(ny_) + 2 - iy);
       if (i0 >= i1 || j0 >= j1)
         return;
+      // A moving body is mapped only near the soil: geo_contact acts at the
+      // nodes that carry both masses and reads nothing else, so a point
+      // none of whose nodes carries soil changes nothing there and is
+      // skipped (the T-bar's interior, ~90 % of its points at D/80). Every
+      // node with soil gets the same sums, in the same order, as without
+      // the skip. A fixed body is mapped once, in full, and kept.
+      if (!r.fixed)
+        {
+          bool near_soil = false;
+          for (unsigned f = 0; f < n_fields_ && !near_soil; ++f)
+            for (int j = j0; j < j1 && !near_soil; ++j)
+              {
+                const double *row =
+                  &nodes_[node_stride * (std::size_t(f) * nodes_per_field_ +
+                                         std::size_t(iy + j + 1) * row_ + std::size_t(ix + 1))];
+                for (int i = i0; i < i1; ++i)
+                  near_soil = near_soil || row[node_stride * i] > tiny_mass_;
+              }
+          if (!near_soil)
+            return;
+        }
       for (int j = j0; j < j1; ++j)
         for (int i = i0; i < i1; ++i)
           {

@@ -480,7 +480,8 @@ namespace geompm
     for (std::size_t i = 0; i < n; ++i)
       if (points_.cell[i] < ncells)
         order_[counts_[points_.cell[i]]++] = static_cast<std::uint32_t>(i);
-    points_.permute(order_, scratch_);
+    // the gathers run on the solver's threads (its arena)
+    threads_->arena.execute([&] { points_.permute(order_, scratch_); });
     points_lost_ = false;
     retired_     = 0;
   }
@@ -1150,8 +1151,15 @@ namespace geompm
             std::tie(lo, hi) = reduce_thread_sums(cell_sums_, cell_lo, cell_hi);
             sum              = cell_sums_[0].data();
           }
-        for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
-          ChunkStats st = stats[k]; // a local copy (no false sharing), stored back
+        // The stress update costs more at yielding, softening points than
+        // at elastic ones, and this pass writes nothing that points share:
+        // it runs in more chunks than threads, which the threads take as
+        // they come free. Two equal halves left one thread idle for a
+        // quarter of the pass on the D/80 softening T-bar.
+        const unsigned          n_chunks = n_threads_ == 1 ? 1u : 8u * n_threads_;
+        std::vector<ChunkStats> update_stats(n_chunks);
+        for_each_chunk(threads_->arena, n_chunks, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
+          ChunkStats st; // a local copy (no false sharing), stored back
           for (std::size_t p = b; p < e; ++p)
             {
               const double *Lp  = &velocity_gradient_[4 * p];
@@ -1160,8 +1168,15 @@ namespace geompm
                                                   sum, point_cell_.data());
               update_state(p, Lp, st, dt * (mean - own));
             }
-          stats[k] = st;
+          update_stats[k] = st;
         });
+        // update_state adds to these three only
+        for (const ChunkStats &u : update_stats)
+          {
+            stats[0].plastic += u.plastic;
+            stats[0].max_signal = std::max(stats[0].max_signal, u.max_signal);
+            stats[0].bad        = stats[0].bad || u.bad;
+          }
         if (!nodal_averaging)
           clear_cell_sums(lo, hi);
       }
@@ -1220,22 +1235,32 @@ namespace geompm
     double *sum = sums[0].data();
     for (unsigned k = 1; k < n_threads_; ++k)
       {
+        if (lo[k] > hi[k])
+          continue;
         double *own = sums[k].data();
-        for (std::size_t c = lo[k]; c <= hi[k] && lo[k] <= hi[k]; ++c)
-          {
-            sum[2 * c] += own[2 * c];
-            sum[2 * c + 1] += own[2 * c + 1];
-            own[2 * c] = own[2 * c + 1] = 0.;
-          }
+        // in parallel over the range (each entry gets the same additions)
+        for_each_chunk(threads_->arena, n_threads_, hi[k] + 1 - lo[k],
+                       [&](unsigned, std::size_t b, std::size_t e) {
+                         for (std::size_t c = lo[k] + b; c < lo[k] + e; ++c)
+                           {
+                             sum[2 * c] += own[2 * c];
+                             sum[2 * c + 1] += own[2 * c + 1];
+                             own[2 * c] = own[2 * c + 1] = 0.;
+                           }
+                       });
       }
     return {first, last};
   }
 
   void MpmSolver::clear_cell_sums(const std::size_t first, const std::size_t last)
   {
+    if (first > last)
+      return;
     double *sum = cell_sums_[0].data();
-    for (std::size_t c = first; c <= last && first <= last; ++c)
-      sum[2 * c] = sum[2 * c + 1] = 0.;
+    for_each_chunk(threads_->arena, n_threads_, 2 * (last + 1 - first),
+                   [&](unsigned, std::size_t b, std::size_t e) {
+                     std::fill(sum + 2 * first + b, sum + 2 * first + e, 0.);
+                   });
   }
 
   template <class Shape>

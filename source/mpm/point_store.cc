@@ -1,5 +1,8 @@
 #include <geompm/mpm/point_store.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <type_traits>
 
@@ -7,6 +10,18 @@ namespace geompm
 {
   namespace
   {
+    /// out[i] = in[order[i]], in parallel over i in the calling task
+    /// arena (the solver's threads; one thread: serial).
+    template <typename T>
+    void parallel_gather(T *out, const T *in, const std::vector<std::uint32_t> &order)
+    {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1 << 14),
+                        [&](const tbb::blocked_range<std::size_t> &r) {
+                          for (std::size_t i = r.begin(); i < r.end(); ++i)
+                            out[i] = in[order[i]];
+                        });
+    }
+
     template <typename T, typename S>
     void gather(std::vector<T> &v, const std::vector<std::uint32_t> &order, std::vector<S> &tmp)
     {
@@ -15,15 +30,13 @@ namespace geompm
       if constexpr (std::is_same_v<T, S>)
         {
           tmp.resize(order.size());
-          for (std::size_t i = 0; i < order.size(); ++i)
-            tmp[i] = v[order[i]];
+          parallel_gather(tmp.data(), v.data(), order);
           v.swap(tmp);
         }
       else
         {
           std::vector<T> t(order.size());
-          for (std::size_t i = 0; i < order.size(); ++i)
-            t[i] = v[order[i]];
+          parallel_gather(t.data(), v.data(), order);
           v.swap(t);
         }
     }
@@ -43,8 +56,7 @@ namespace geompm
       for (std::size_t i = 0; i < slots; ++i)
         {
           const T *row = v.data() + i * n_old;
-          for (std::size_t j = 0; j < m; ++j)
-            tmp[j] = row[order[j]];
+          parallel_gather(tmp.data(), row, order);
           std::copy(tmp.begin(), tmp.end(), v.begin() + i * m);
         }
       v.resize(slots * m);

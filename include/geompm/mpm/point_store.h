@@ -41,7 +41,8 @@ namespace geompm
     std::size_t size() const { return x.size(); }
 
     /// Reorder all arrays by @p order (new i <- old order[i]); points not in
-    /// @p order are dropped. @p scratch is reused storage.
+    /// @p order are dropped. @p scratch is reused storage. The gathers run
+    /// in parallel in the calling TBB task arena.
     void permute(const std::vector<std::uint32_t> &order, std::vector<double> &scratch);
 
     /// Bytes held by the point arrays (capacity).
