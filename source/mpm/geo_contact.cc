@@ -148,6 +148,23 @@ namespace geompm
     // |grad m_r| below this fraction of rho_r h (its size at the surface is
     // ~rho_r h) marks a node deep inside a body: no usable normal there
     const double deep_gradient = 0.1;
+    // tau_max = alpha s_u with the soil's operative strength at the node
+    // when it varies (depth, rate, softening; SPEC 3, 4), or with its
+    // initial s_u0(z) (initial, reference): summed by nodal_strength
+    auto local_strength_of = [&](const ContactPairSpec &c) {
+      const bool fixed_strength = c.interface_strength != InterfaceStrength::current;
+      return c.law == TangentialLaw::maximum_shear && !(c.maximum_shear_stress > 0) &&
+             variable_strength_[c.material] &&
+             !(fixed_strength && materials_.strength(c.material).gradient == 0);
+    };
+    // interface_su_ holds one contact's sums at a time. The remap pass
+    // (slot 3, MUSL) reuses the main pass's, its points have not moved
+    // since, when only one contact sums them; with several, each later one
+    // overwrote part of the earlier ones' node ranges, so each sums again.
+    unsigned n_local_contacts = 0;
+    for (const auto &R : rigid_)
+      for (const auto &c : scene_.contacts)
+        n_local_contacts += c.rigid_body == R.body && local_strength_of(c);
     for (auto &R : rigid_)
       {
         const auto & body      = scene_.bodies[R.body];
@@ -197,15 +214,9 @@ namespace geompm
                                          c.maximum_shear_stress :
                                          c.adhesion_factor * ref_factor *
                                            materials_.spec(c.material).shear_strength;
-            // tau_max = alpha s_u with the soil's operative strength at the
-            // node when it varies (depth, rate, softening; SPEC 3, 4), or
-            // with its initial s_u0(z) (initial, reference)
             const bool fixed_strength = c.interface_strength != InterfaceStrength::current;
-            const bool local_strength = c.law == TangentialLaw::maximum_shear &&
-                                        !(c.maximum_shear_stress > 0) &&
-                                        variable_strength_[c.material] &&
-                                        !(fixed_strength && law.gradient == 0);
-            if (local_strength && !remapped) // the points have not moved since
+            const bool local_strength = local_strength_of(c);
+            if (local_strength && (!remapped || n_local_contacts > 1))
               nodal_strength(R, c.material, fixed_strength);
             const std::size_t offset = std::size_t(field_of_material_[c.material]) * nodes_per_field_;
             const double soil_full_mass =
