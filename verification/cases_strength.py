@@ -167,9 +167,9 @@ def tbar_softening(ctx):
       "(five runs in about 2.5 h on 2 cores; no quick variant: tbar_softening's is its CI check)",
       quick_variant=False)
 def tbar_softening_d40(ctx):
-    # VERIFICATION.md B sets h = D/80, about 3.4 h per run on this machine
-    # (theory 9.4): longer than one sitting, and a sitting's files do not
-    # outlive it here. D/40 is the finest resolution whose five runs fit in
+    # VERIFICATION.md B sets h = D/80, about 3 h per run on this machine
+    # alone (theory 9.4): a sitting holds at most one, and the one D/80 run
+    # so far (xi95 = 10) lost its surcharged surface at w/D 1.5. D/40 is the finest resolution whose five runs fit in
     # one; its result file says so and stands beside, not for, the D/80 case.
     softening_case(ctx, 40)
 
