@@ -184,6 +184,8 @@ def softening_case(ctx, n):
     ctx.resolution = ("h = D/%d, %g D/s, graded points (2 x 2 per cell within 2D of the "
                       "bar's path, 1 beyond), density scaling 1000, steady over w/D %s" % (
                           n, speed, "1.5-2" if ctx.quick else "2-3"))
+    if n == 80:
+        ctx.resolution += ", FLIP fraction 0.99 on the loaded (surcharged) row"
     keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
     N, runs = {}, {}
     for k in keys:
@@ -204,6 +206,13 @@ def softening_case(ctx, n):
                 # each D/80 run takes hours: a checkpoint every 15 min, so
                 # that a stopped run goes on (verification/run --resume)
                 o["Output/Checkpoint interval"] = "900"
+            if n == 80:
+                # the first D/80 run (xi95 = 10, pure FLIP on the loaded
+                # row) lost its surcharged surface at w/D 1.5; 1 % PIC on
+                # the loaded points only cut that row's noise 5 x and the
+                # strip's largest xi at w/D 0.5 from 12.4 to 2.2, N over
+                # w/D 0.125-0.5 +0.4 % (theory 9.4)
+                o["MPM/Loaded points FLIP fraction"] = "0.99"
             if not ctx.quick or k == "10":
                 # every w/D = 0.5
                 o["Output/Snapshot interval"] = g(0.5 / speed)

@@ -136,6 +136,12 @@ namespace geompm
       prm.declare_entry("FLIP fraction", "1", Patterns::Double(0, 1),
                         "Point velocity update: 1 = FLIP, 0 = PIC (or XPIC, see XPIC "
                         "order), between = blend.");
+      prm.declare_entry("Loaded points FLIP fraction", "-1", Patterns::Double(-1, 1),
+                        "FLIP fraction of the points that carry the surcharge "
+                        "(Loads/Surcharge, the outermost row of points of the loaded "
+                        "face); -1 = the FLIP fraction. A PIC share there damps the "
+                        "grid-invisible velocity noise that builds up on a loaded free "
+                        "surface (theory 8, 9.4).");
       prm.declare_entry("XPIC order", "1", Patterns::Integer(1, 8),
                         "The non-FLIP share of the velocity update (1 - FLIP fraction): "
                         "1 = PIC; m >= 2 = XPIC(m) of Hammerquist & Nairn (2017), which "
@@ -725,6 +731,10 @@ namespace geompm
                                     ShapeFunctionType::linear :
                                     ShapeFunctionType::gimp;
       scene.mpm.flip_fraction      = prm.get_double("FLIP fraction");
+      scene.mpm.loaded_flip_fraction = prm.get_double("Loaded points FLIP fraction");
+      if (scene.mpm.loaded_flip_fraction < 0 && scene.mpm.loaded_flip_fraction != -1)
+        ctx.fail("MPM/Loaded points FLIP fraction",
+                 "expected -1 (the FLIP fraction) or a value in [0, 1]");
       scene.mpm.xpic_order         = prm.get_integer("XPIC order");
       scene.mpm.musl               = prm.get("Update scheme") == "MUSL";
       {

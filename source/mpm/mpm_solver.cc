@@ -927,6 +927,9 @@ namespace geompm
     const double gx = scene_.gravity[0], gy = scene_.gravity[1];
     const double inv_scale = 1. / scene_.mpm.density_scaling;
     const double flip      = scene_.mpm.flip_fraction, pic = 1. - flip;
+    // the points that carry a surcharge may take another blend
+    const double loaded_flip =
+      scene_.mpm.loaded_flip_fraction >= 0 ? scene_.mpm.loaded_flip_fraction : flip;
     const double slack     = 0.5 * scene_.grid.cell_size; // ghost layer
     bool         free_face_[4];
     for (unsigned f = 0; f < 4; ++f)
@@ -938,6 +941,7 @@ namespace geompm
     const std::size_t rate_slot_stride = P.size(); // slot-major buffer
     const double *pfx = P.fx.empty() ? nullptr : P.fx.data();
     const double *pfy = P.fy.empty() ? nullptr : P.fy.data();
+    const bool    loaded_blend = pfx && loaded_flip != flip;
     constexpr int S   = Shape::stencil;
     std::vector<ChunkStats> stats(n_threads_);
     // Volumetric averaging (anti-locking): L is kept, its trace replaced by
@@ -1061,18 +1065,20 @@ namespace geompm
           // velocity (FLIP/PIC blend) and position; the non-FLIP share is
           // S^T v** (PIC) or S^T (v** + u) (XPIC)
           const double sharex = vpx + upx, sharey = vpy + upy;
+          const bool   loaded = loaded_blend && (pfx[p] != 0 || pfy[p] != 0);
+          const double fl = loaded ? loaded_flip : flip, pc = loaded ? 1. - loaded_flip : pic;
           if constexpr (pass == g2p_velocity)
             {
-              const double vx = flip * (P.vx[p] + dvx) + pic * sharex;
-              const double vy = flip * (P.vy[p] + dvy) + pic * sharey;
+              const double vx = fl * (P.vx[p] + dvx) + pc * sharex;
+              const double vy = fl * (P.vy[p] + dvy) + pc * sharey;
               st.kinetic_change += 0.5 * P.mass[p] * inv_scale *
                                    (vx * vx + vy * vy - P.vx[p] * P.vx[p] - P.vy[p] * P.vy[p]);
               P.vx[p] = vx;
               P.vy[p] = vy;
               continue;
             }
-          const double vx = pass == g2p_full ? flip * (P.vx[p] + dvx) + pic * sharex : P.vx[p];
-          const double vy = pass == g2p_full ? flip * (P.vy[p] + dvy) + pic * sharey : P.vy[p];
+          const double vx = pass == g2p_full ? fl * (P.vx[p] + dvx) + pc * sharex : P.vx[p];
+          const double vy = pass == g2p_full ? fl * (P.vy[p] + dvy) + pc * sharey : P.vy[p];
           if constexpr (pass == g2p_full)
             st.kinetic_change += 0.5 * P.mass[p] * inv_scale *
                                  (vx * vx + vy * vy - P.vx[p] * P.vx[p] - P.vy[p] * P.vy[p]);

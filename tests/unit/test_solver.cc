@@ -339,6 +339,46 @@ TEST(Solver, SurchargeLoadsTheBodyFace)
   EXPECT_GT(solver.totals().external_work, 0.);
 }
 
+// MPM/Loaded points FLIP fraction: a PIC share on the points that carry the
+// surcharge damps velocity noise there, which pure FLIP keeps (theory 8,
+// 9.4). Alternating horizontal velocities of +-0.1 m/s on every point of
+// the column (2 x 2 per cell), 20 steps: the loaded row's rms vx falls below
+// 2 % of its start with loaded PIC and stays above half under FLIP, and the
+// rows below are the same either way.
+TEST(Solver, LoadedPointsFlipFractionDampsTheLoadedRowOnly)
+{
+  std::map<double, std::pair<double, double>> rms; // loaded FLIP -> (loaded, others)
+  for (const double loaded_flip : {-1., 0.})
+    {
+      Scene s = surcharged_column();
+      s.bodies[0].outline             = {{{0, 0}}, {{0.4, 0}}, {{0.4, 1.0}}, {{0, 1.0}}};
+      s.bodies[0].points_per_cell     = 2;
+      s.mpm.flip_fraction             = 1;
+      s.mpm.loaded_flip_fraction      = loaded_flip;
+      MpmSolver solver(s);
+      solver.initialise();
+      auto &P = solver.points();
+      for (std::size_t p = 0; p < P.size(); ++p)
+        P.vx[p] = (int(std::floor(P.x[p] / 0.05)) + int(std::floor(P.y[p] / 0.05))) % 2 ? 0.1 : -0.1;
+      for (int k = 0; k < 20; ++k)
+        solver.advance();
+      double   sum[2] = {0, 0};
+      unsigned n[2]   = {0, 0};
+      for (std::size_t p = 0; p < P.size(); ++p)
+        {
+          const int loaded = P.fy[p] != 0;
+          sum[loaded] += P.vx[p] * P.vx[p];
+          ++n[loaded];
+        }
+      ASSERT_EQ(n[1], 8u); // the top row: 4 cells x 2 points
+      rms[loaded_flip] = {std::sqrt(sum[1] / n[1]), std::sqrt(sum[0] / n[0])};
+    }
+  EXPECT_GT(rms[-1.].first, 0.05);  // FLIP keeps the loaded row's noise
+  EXPECT_LT(rms[0.].first, 0.002);  // PIC there removes it
+  EXPECT_GT(rms[0.].second, 0.05);  // the rows below keep FLIP
+  EXPECT_NEAR(rms[0.].second, rms[-1.].second, 0.1 * rms[-1.].second);
+}
+
 // Graded seeding (theory 9.4): a column split into two bodies of the same
 // material, 2 x 2 points per cell above and 1 per cell below, is one
 // continuum: the surcharge on the upper body reaches the lower body's

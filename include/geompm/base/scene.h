@@ -181,6 +181,9 @@ namespace geompm
   {
     ShapeFunctionType shape_functions      = ShapeFunctionType::gimp;
     double            flip_fraction        = 1;
+    /// FLIP fraction of the points that carry a surcharge (point forces);
+    /// negative: flip_fraction
+    double            loaded_flip_fraction = -1;
     /// the non-FLIP share of the velocity update: 1 = PIC, m >= 2 =
     /// XPIC(m) (Hammerquist & Nairn 2017)
     unsigned          xpic_order           = 1;
