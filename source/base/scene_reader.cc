@@ -154,7 +154,8 @@ namespace geompm
                         "run reports the Johnson number it implies.");
       prm.declare_entry("Reference velocity", "0", Patterns::Double(0),
                         "Velocity for the Johnson number rho v^2/s_u "
-                        "(0 = the largest initial point speed).");
+                        "(0 = the largest driving speed of a rigid body, or without "
+                        "one the largest initial point speed).");
       prm.declare_entry("Sort interval", "20", Patterns::Integer(1),
                         "Re-sort the points by cell every this many steps.");
       prm.declare_entry("Threads", "0", Patterns::Integer(0),
@@ -194,8 +195,9 @@ namespace geompm
                         "Solver = FE: growth of the element size away from the "
                         "structure's edge.");
       prm.declare_entry("Maximum Newton iterations", "25", Patterns::Integer(1),
-                        "Solver = FE: an increment that has not converged by then stops "
-                        "the run (status unstable).");
+                        "Solver = FE: an increment that has not converged by then is "
+                        "halved, down to 1/1024 of its size, before the run stops "
+                        "(status unstable).");
       prm.declare_entry("Coarse element size", "0", Patterns::Double(0),
                         "Solver = FE with a circle, wedge or polygon structure: the largest "
                         "element size, far from the structure (0 = Grid/Cell size).");
@@ -346,11 +348,12 @@ namespace geompm
       prm.declare_entry("Rectangle", "0, 0, 1, 1", Patterns::List(Patterns::Double(), 4, 4),
                         "x0, y0, x1, y1 (rectangle).");
       prm.declare_entry("Center", "0, 0", Patterns::List(Patterns::Double(), 2, 2),
-                        "Centre (circle).");
+                        "Centre (circle, half-circle).");
       prm.declare_entry("Radius", "0", Patterns::Double(0), "Radius (circle, half-circle).");
       prm.declare_entry("Half", "right", Patterns::Selection("right|left|top|bottom"),
                         "The half of the circle that is kept (half-circle), or "
-                        "the half of the wedge (wedge, with 'full' meaning both).");
+                        "the half of the wedge (wedge: left keeps the left half, any "
+                        "other value the right; Full wedge keeps both).");
       prm.declare_entry("Wedge", "0, 0, 60, 1", Patterns::List(Patterns::Double(), 4, 4),
                         "apex x, apex y, apex angle [degrees], height: a wedge "
                         "pointing down from its top at apex y + height (wedge).");
