@@ -168,8 +168,9 @@ def tbar_softening(ctx):
       quick_variant=False)
 def tbar_softening_d40(ctx):
     # VERIFICATION.md B sets h = D/80, about 3 h per run on this machine
-    # alone (theory 9.4): a sitting holds at most one, and the one D/80 run
-    # so far (xi95 = 10) lost its surcharged surface at w/D 1.5. D/40 is the finest resolution whose five runs fit in
+    # alone (theory 9.4): a sitting holds at most one, and the first two D/80
+    # runs (xi95 = 10, dead-load surcharge) lost their surcharged surface at
+    # w/D 1.5-1.6. D/40 is the finest resolution whose five runs fit in
     # one; its result file says so and stands beside, not for, the D/80 case.
     softening_case(ctx, 40)
 
@@ -185,7 +186,8 @@ def softening_case(ctx, n):
                       "bar's path, 1 beyond), density scaling 1000, steady over w/D %s" % (
                           n, speed, "1.5-2" if ctx.quick else "2-3"))
     if n == 80:
-        ctx.resolution += ", FLIP fraction 0.99 on the loaded (surcharged) row"
+        ctx.resolution += (", FLIP fraction 0.99 on the loaded (surcharged) row, the "
+                           "surcharge a follower pressure")
     keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
     N, runs = {}, {}
     for k in keys:
@@ -213,6 +215,13 @@ def softening_case(ctx, n):
                 # strip's largest xi at w/D 0.5 from 12.4 to 2.2, N over
                 # w/D 0.125-0.5 +0.4 % (theory 9.4)
                 o["MPM/Loaded points FLIP fraction"] = "0.99"
+                # the second (with 0.99) lost it at w/D 1.6 too: a dead
+                # vertical load on the flank of the trough over the bar
+                # (19 degrees at x = 1.3 D) shears the remoulded surface
+                # strip into it; a follower pressure, normal to the surface
+                # as the FE's, held it from the same t = 6 s checkpoint to
+                # w/D 1.75 (theory 7, 9.4)
+                o["Loads/Surcharge/Follower"] = "true"
             if not ctx.quick or k == "10":
                 # every w/D = 0.5
                 o["Output/Snapshot interval"] = g(0.5 / speed)

@@ -270,6 +270,13 @@ namespace geompm
                         "column (top, bottom) or row (left, right) of the body.");
       prm.declare_entry("Pressure", "0", Patterns::Double(0),
                         "Surcharge pressure [Pa], pushing into the body.");
+      prm.declare_entry("Follower", "false", Patterns::Bool(),
+                        "MPM: true = a pressure normal to the current surface through "
+                        "the loaded points, over its current length (a follower load, "
+                        "as the FE's surcharge always is); false = a fixed force, "
+                        "pressure x initial point spacing, along the face's normal "
+                        "(a dead load, which on a surface that has tilted by theta "
+                        "adds a shear traction of about p sin(theta) along it).");
       prm.leave_subsection();
       prm.leave_subsection();
     }
@@ -1143,6 +1150,7 @@ namespace geompm
           }
         scene.surcharge.face     = face(prm.get("Face"));
         scene.surcharge.pressure = prm.get_double("Pressure");
+        scene.surcharge.follower = prm.get_bool("Follower");
         prm.leave_subsection();
       }
       prm.leave_subsection();

@@ -274,6 +274,18 @@ namespace geompm
         const double f = sc.pressure * spacing * (max_side ? -1. : 1.);
         for (const auto &[key, i] : outer)
           (vertical ? points_.fy : points_.fx)[i] = f;
+        if (sc.follower && outer.size() >= 2)
+          {
+            // ranks along the face (the map is ordered by position along it)
+            surcharge_rank_of_id_.assign(next_point_id_, -1);
+            int rank = 0;
+            for (const auto &[key, i] : outer)
+              surcharge_rank_of_id_[points_.id[i]] = rank++;
+            // top and left faces: f = (p/2) (t_y, -t_x) for the tangent t
+            // along increasing x (y); bottom and right: the opposite
+            surcharge_sign_  = vertical == max_side ? 1. : -1.;
+            surcharge_stale_ = true;
+          }
       }
 
     if (points_.size() == 0)
@@ -482,8 +494,49 @@ namespace geompm
         order_[counts_[points_.cell[i]]++] = static_cast<std::uint32_t>(i);
     // the gathers run on the solver's threads (its arena)
     threads_->arena.execute([&] { points_.permute(order_, scratch_); });
-    points_lost_ = false;
-    retired_     = 0;
+    points_lost_     = false;
+    retired_         = 0;
+    surcharge_stale_ = true;
+  }
+
+  void MpmSolver::update_follower_surcharge()
+  {
+    if (surcharge_rank_of_id_.empty())
+      return;
+    auto &P = points_;
+    if (surcharge_stale_)
+      {
+        std::vector<std::size_t> slot(*std::max_element(surcharge_rank_of_id_.begin(),
+                                                        surcharge_rank_of_id_.end()) + 1,
+                                      std::numeric_limits<std::size_t>::max());
+        for (std::size_t i = 0; i < P.size(); ++i)
+          if (P.id[i] < surcharge_rank_of_id_.size() && surcharge_rank_of_id_[P.id[i]] >= 0 &&
+              P.mass[i] > 0)
+            slot[surcharge_rank_of_id_[P.id[i]]] = i;
+        surcharge_points_.clear();
+        for (const std::size_t i : slot)
+          if (i != std::numeric_limits<std::size_t>::max())
+            surcharge_points_.push_back(i);
+        surcharge_stale_ = false;
+      }
+    const std::size_t n = surcharge_points_.size();
+    if (n < 2)
+      return; // a single loaded point keeps its dead load
+    // pressure on the polyline through the loaded points: each point takes
+    // half of each adjacent segment, p/2 R(x_{k+1} - x_{k-1}); an end point
+    // mirrors its neighbour through itself, p R(x_1 - x_0)
+    const double c = 0.5 * scene_.surcharge.pressure * surcharge_sign_;
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        const std::size_t i = surcharge_points_[k];
+        const std::size_t a = surcharge_points_[k > 0 ? k - 1 : 0];
+        const std::size_t b = surcharge_points_[k + 1 < n ? k + 1 : n - 1];
+        double tx = P.x[b] - P.x[a], ty = P.y[b] - P.y[a];
+        if (k == 0 || k + 1 == n) // one-sided: twice the single segment
+          tx *= 2., ty *= 2.;
+        P.fx[i] = c * ty;
+        P.fy[i] = -c * tx;
+      }
   }
 
   void MpmSolver::retire_lost_points()
@@ -515,7 +568,8 @@ namespace geompm
         P.x[i] = std::clamp(x, x0 + in, xmax - in);
         P.y[i] = std::clamp(y, y0 + in, ymax - in);
       }
-    points_lost_ = false;
+    points_lost_     = false;
+    surcharge_stale_ = true;
   }
 
   // ------------------------------------------------------------------ step
@@ -1433,6 +1487,7 @@ namespace geompm
     dt = std::min(dt, scene_.time.end_time - time_);
     if (step_ > 0 && step_ % scene_.mpm.sort_interval == 0)
       sort_points();
+    update_follower_surcharge();
 
     const bool gimp = scene_.mpm.shape_functions == ShapeFunctionType::gimp;
     for (unsigned m = 0; m < materials_.size(); ++m)
@@ -1960,7 +2015,10 @@ namespace geompm
     const std::string checkpoint = o.dir + "/checkpoint.bin";
     const bool        restart    = scene_.output.restart;
     if (restart)
-      read_checkpoint(checkpoint);
+      {
+        read_checkpoint(checkpoint);
+        surcharge_stale_ = true; // the points come back in the checkpoint's order
+      }
     if (scene_.mpm.reference_velocity == 0) // the driving velocity, if any
       for (const auto &r : rigid_)
         scene_.mpm.reference_velocity =

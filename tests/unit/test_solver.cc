@@ -379,6 +379,56 @@ TEST(Solver, LoadedPointsFlipFractionDampsTheLoadedRowOnly)
   EXPECT_NEAR(rms[0.].second, rms[-1.].second, 0.1 * rms[-1.].second);
 }
 
+// Follower surcharge (Loads/Surcharge/Follower, theory 7): on a top face
+// tilted by 10 degrees the loaded points carry p times their share of the
+// current surface along its inward normal, so the horizontal resultant is
+// p B tan(theta) for a width B; the dead load keeps every force vertical,
+// which amounts to a shear traction along the tilted face. Flat, the two
+// are the same force.
+TEST(Solver, FollowerSurchargeActsNormalToTheCurrentSurface)
+{
+  const double theta = 10 * M_PI / 180, p = 1e4, B = 0.4;
+  for (const bool follower : {false, true})
+    for (const bool tilted : {false, true})
+      {
+        Scene s = surcharged_column();
+        s.bodies[0].outline     = {{{0, 0}}, {{B, 0}}, {{B, 0.8}}, {{0, 0.8}}};
+        s.bodies[0].points_per_cell = 2;
+        s.surcharge.follower    = follower;
+        MpmSolver solver(s);
+        solver.initialise();
+        auto &P = solver.points();
+        if (tilted) // a rigid shear of the geometry, no stress: y += x tan(theta)
+          for (std::size_t i = 0; i < P.size(); ++i)
+            P.y[i] += P.x[i] * std::tan(theta);
+        solver.advance(); // the follower forces are set at the start of a step
+        double   fx = 0, fy = 0, worst_angle = 0;
+        unsigned loaded = 0;
+        for (std::size_t i = 0; i < P.size(); ++i)
+          if (P.fx[i] != 0 || P.fy[i] != 0)
+            {
+              fx += P.fx[i];
+              fy += P.fy[i];
+              ++loaded;
+              // angle between the force and the inward normal (sin, -cos)
+              const double nx = tilted ? std::sin(theta) : 0., ny = tilted ? -std::cos(theta) : -1.;
+              worst_angle = std::max(worst_angle, std::abs(std::atan2(P.fx[i] * ny - P.fy[i] * nx,
+                                                                      P.fx[i] * nx + P.fy[i] * ny)));
+            }
+        ASSERT_EQ(loaded, 8u) << "follower " << follower << " tilted " << tilted;
+        EXPECT_NEAR(fy, -p * B, 1e-9 * p * B);
+        if (follower && tilted)
+          {
+            EXPECT_NEAR(fx, p * B * std::tan(theta), 1e-9 * p * B);
+            EXPECT_LT(worst_angle, 1e-9);
+          }
+        else
+          EXPECT_NEAR(fx, 0., 1e-9 * p * B);
+        if (!follower && tilted)
+          EXPECT_NEAR(worst_angle, theta, 1e-9); // vertical on a tilted face
+      }
+}
+
 // Graded seeding (theory 9.4): a column split into two bodies of the same
 // material, 2 x 2 points per cell above and 1 per cell below, is one
 // continuum: the surcharge on the upper body reaches the lower body's

@@ -254,6 +254,10 @@ namespace geompm
     int    body     = -1; ///< index, -1 = none
     Face   face     = Face::top;
     double pressure = 0;
+    /// true: a pressure normal to the loaded points' current polyline over
+    /// its current length (a follower load, as the FE's); false: a fixed
+    /// force p x initial spacing along the face's normal (dead load)
+    bool follower = false;
   };
 
   /// The s_u of a maximum-shear interface tau_max = alpha s_u.

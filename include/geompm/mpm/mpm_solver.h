@@ -237,6 +237,15 @@ namespace geompm
     double        mass_in_ = 0, mass_out_ = 0;     ///< true mass fed in / deleted
     double        energy_in_ = 0, energy_out_ = 0; ///< their kinetic + elastic energy
     std::uint32_t next_point_id_ = 0;
+    // Follower surcharge (Loads/Surcharge/Follower): the loaded points in
+    // order along the face, found by their ids after every sort
+    std::vector<int>         surcharge_rank_of_id_; ///< -1 = not loaded
+    std::vector<std::size_t> surcharge_points_;     ///< current indices, in order
+    double                   surcharge_sign_  = 1;  ///< orients the polyline's normal
+    bool                     surcharge_stale_ = true;
+    /// Set each loaded point's force to the pressure on its share of the
+    /// polyline through the loaded points: f_k = p/2 R(x_{k+1} - x_{k-1}).
+    void update_follower_surcharge();
     /// Feed new columns of points at the left face as the fed layer advances.
     void feed_inflow(double dt);
     /// The feeding zone's nodes move at the inflow velocity (after the walls).
