@@ -278,9 +278,9 @@ namespace geompm
           {
             // ranks along the face (the map is ordered by position along it)
             surcharge_rank_of_id_.assign(next_point_id_, -1);
-            int rank = 0;
+            surcharge_ranks_ = 0;
             for (const auto &[key, i] : outer)
-              surcharge_rank_of_id_[points_.id[i]] = rank++;
+              surcharge_rank_of_id_[points_.id[i]] = int(surcharge_ranks_++);
             // top and left faces: f = (p/2) (t_y, -t_x) for the tangent t
             // along increasing x (y); bottom and right: the opposite
             surcharge_sign_  = vertical == max_side ? 1. : -1.;
@@ -506,9 +506,7 @@ namespace geompm
     auto &P = points_;
     if (surcharge_stale_)
       {
-        std::vector<std::size_t> slot(*std::max_element(surcharge_rank_of_id_.begin(),
-                                                        surcharge_rank_of_id_.end()) + 1,
-                                      std::numeric_limits<std::size_t>::max());
+        std::vector<std::size_t> slot(surcharge_ranks_, std::numeric_limits<std::size_t>::max());
         for (std::size_t i = 0; i < P.size(); ++i)
           if (P.id[i] < surcharge_rank_of_id_.size() && surcharge_rank_of_id_[P.id[i]] >= 0 &&
               P.mass[i] > 0)

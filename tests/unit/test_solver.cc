@@ -423,9 +423,13 @@ TEST(Solver, FollowerSurchargeActsNormalToTheCurrentSurface)
             EXPECT_LT(worst_angle, 1e-9);
           }
         else
-          EXPECT_NEAR(fx, 0., 1e-9 * p * B);
+          {
+            EXPECT_NEAR(fx, 0., 1e-9 * p * B);
+          }
         if (!follower && tilted)
-          EXPECT_NEAR(worst_angle, theta, 1e-9); // vertical on a tilted face
+          {
+            EXPECT_NEAR(worst_angle, theta, 1e-9); // vertical on a tilted face
+          }
       }
 }
 

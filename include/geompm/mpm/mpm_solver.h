@@ -241,6 +241,7 @@ namespace geompm
     // order along the face, found by their ids after every sort
     std::vector<int>         surcharge_rank_of_id_; ///< -1 = not loaded
     std::vector<std::size_t> surcharge_points_;     ///< current indices, in order
+    std::size_t              surcharge_ranks_ = 0;  ///< loaded points at the start
     double                   surcharge_sign_  = 1;  ///< orients the polyline's normal
     bool                     surcharge_stale_ = true;
     /// Set each loaded point's force to the pressure on its share of the
