@@ -15,6 +15,8 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <set>
 #include <sstream>
 #include <type_traits>
 
@@ -63,7 +65,12 @@ namespace geompm
       return "";
     }
 
-    std::vector<std::string> state_parameters(const std::string &listing)
+    /// The entries of a parameter listing (ParameterHandler::PRM) that make
+    /// the state, as "Section/Entry = value", the free entries left out;
+    /// `at_default` (if given) receives the names of those at their default
+    /// (the listing marks the others with "# default:").
+    std::vector<std::string> state_parameters(const std::string &listing,
+                                              std::set<std::string> *at_default = nullptr)
     {
       std::vector<std::string> path, entries;
       std::istringstream       in(listing);
@@ -84,7 +91,8 @@ namespace geompm
             {
               std::string e = line.substr(4);
               const auto  c = e.find(" # default:");
-              if (c != std::string::npos)
+              const bool  is_default = c == std::string::npos;
+              if (!is_default)
                 e = e.substr(0, c);
               const auto  eq   = e.find('=');
               std::string name = trim(e.substr(0, eq));
@@ -94,6 +102,8 @@ namespace geompm
               full += name;
               if (is_free_entry(full))
                 continue;
+              if (at_default != nullptr && is_default)
+                at_default->insert(full);
               entries.push_back(full + " = " +
                                 (eq == std::string::npos ? std::string() : trim(e.substr(eq + 1))));
             }
@@ -372,17 +382,45 @@ namespace geompm
       std::istringstream       in(params);
       for (std::string line; std::getline(in, line);)
         saved.push_back(line);
-      auto now = state_parameters(scene_.used_parameters);
+      std::set<std::string> at_default;
+      auto now = state_parameters(scene_.used_parameters, &at_default);
       const std::string saved_guard = take_guard(saved);
       take_guard(now);
-      for (std::size_t i = 0; i < std::max(saved.size(), now.size()); ++i)
-        if (i >= saved.size() || i >= now.size() || saved[i] != now[i])
-          r.fail("was written for other parameters: it has '" +
-                 (i < saved.size() ? saved[i] : std::string("(no more entries)")) +
-                 "', the scene has '" + (i < now.size() ? now[i] : std::string("(none)")) +
-                 "'; expected the same parameter file and -s overrides (only Time/End time, "
-                 "Time/Maximum steps, MPM/Threads, a raised MPM/Maximum speed and Output "
-                 "entries that do not change the state may differ)");
+      // compared by name: an entry the code gained after the checkpoint was
+      // written is accepted at its default (the state it describes did not
+      // exist then); any other difference is refused
+      const auto name_of = [](const std::string &e) { return e.substr(0, e.find(" = ")); };
+      std::map<std::string, std::string> saved_by_name;
+      for (const auto &e : saved)
+        saved_by_name[name_of(e)] = e;
+      const std::string expected =
+        "; expected the same parameter file and -s overrides (only Time/End time, "
+        "Time/Maximum steps, MPM/Threads, a raised MPM/Maximum speed and Output "
+        "entries that do not change the state may differ)";
+      std::vector<std::string> newer;
+      for (const auto &e : now)
+        {
+          const auto it = saved_by_name.find(name_of(e));
+          if (it == saved_by_name.end())
+            {
+              if (at_default.count(name_of(e)) == 0)
+                r.fail("was written for other parameters: it has no entry " + name_of(e) +
+                       " (written before the entry existed, i.e. at its default), the scene has '" +
+                       e + "'" + expected);
+              newer.push_back(name_of(e));
+              continue;
+            }
+          if (it->second != e)
+            r.fail("was written for other parameters: it has '" + it->second +
+                   "', the scene has '" + e + "'" + expected);
+          saved_by_name.erase(it);
+        }
+      if (!saved_by_name.empty())
+        r.fail("was written for other parameters: it has '" + saved_by_name.begin()->second +
+               "', the scene has no such entry (renamed or removed since)" + expected);
+      for (const auto &name : newer)
+        std::cout << "geompm: note: the checkpoint predates the entry " << name
+                  << "; it goes on at that entry's default" << std::endl;
       const double old_guard = saved_guard.empty() ? 0. : std::stod(saved_guard);
       const double new_guard = scene_.mpm.maximum_speed;
       if (!(new_guard == old_guard || (old_guard > 0 && (new_guard == 0 || new_guard > old_guard))))

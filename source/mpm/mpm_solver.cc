@@ -284,8 +284,13 @@ namespace geompm
             // top and left faces: f = (p/2) (t_y, -t_x) for the tangent t
             // along increasing x (y); bottom and right: the opposite
             surcharge_sign_  = vertical == max_side ? 1. : -1.;
+            surcharge_dead_  = {{vertical ? 0. : f, vertical ? f : 0.}};
             surcharge_stale_ = true;
           }
+        else if (sc.follower)
+          std::cout << "geompm: note: Loads/Surcharge/Follower = true, but the loaded face has "
+                    << outer.size() << " point(s): a follower needs two; the dead load acts"
+                    << std::endl;
       }
 
     if (points_.size() == 0)
@@ -519,7 +524,16 @@ namespace geompm
       }
     const std::size_t n = surcharge_points_.size();
     if (n < 2)
-      return; // a single loaded point keeps its dead load
+      {
+        // no polyline left: a single loaded point takes the dead load of
+        // its spacing again (not the follower force of its last step)
+        if (n == 1)
+          {
+            P.fx[surcharge_points_[0]] = surcharge_dead_[0];
+            P.fy[surcharge_points_[0]] = surcharge_dead_[1];
+          }
+        return;
+      }
     // pressure on the polyline through the loaded points: each point takes
     // half of each adjacent segment, p/2 R(x_{k+1} - x_{k-1}); an end point
     // mirrors its neighbour through itself, p R(x_1 - x_0)

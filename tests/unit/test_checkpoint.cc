@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -186,6 +188,38 @@ TEST(Checkpoint, RestartOfTheExecutableWritesTheSameSeriesAndPoints)
             2);
   EXPECT_NE(read_file(dir + "_lower.log").find("not lower it"), std::string::npos)
     << read_file(dir + "_lower.log");
+  // a checkpoint written before an entry existed (here: the listing of the
+  // checkpoint without Loads/Surcharge/Follower) goes on with that entry at
+  // its default, to the same series; with the entry set it is refused
+  {
+    std::filesystem::copy(dir + "/parts", dir + "/older");
+    std::string       bin    = read_file(dir + "/older/checkpoint.bin");
+    const std::size_t at     = 8 + sizeof(std::uint32_t); // magic, format version
+    std::uint64_t     length = 0;
+    ASSERT_GT(bin.size(), at + sizeof(length));
+    std::memcpy(&length, bin.data() + at, sizeof(length));
+    std::string       listing = bin.substr(at + sizeof(length), length);
+    const std::string entry   = "Loads/Surcharge/Follower = false\n";
+    const auto        where   = listing.find(entry);
+    ASSERT_NE(where, std::string::npos) << listing;
+    listing.erase(where, entry.size());
+    length = listing.size();
+    bin    = bin.substr(0, at) + std::string(reinterpret_cast<const char *>(&length), sizeof(length)) +
+          listing + bin.substr(at + sizeof(std::uint64_t) + entry.size() + listing.size());
+    std::ofstream(dir + "/older/checkpoint.bin", std::ios::binary) << bin;
+    EXPECT_EQ(run_cli(common + " -o " + dir + "/older --restart -s Loads/Surcharge/Follower=true",
+                      dir + "_older_set.log"),
+              2);
+    EXPECT_NE(read_file(dir + "_older_set.log").find("no entry Loads/Surcharge/Follower"),
+              std::string::npos)
+      << read_file(dir + "_older_set.log");
+    ASSERT_EQ(run_cli(common + " -o " + dir + "/older --restart", dir + "_older.log"), 0)
+      << read_file(dir + "_older.log");
+    EXPECT_NE(read_file(dir + "_older.log").find("predates the entry Loads/Surcharge/Follower"),
+              std::string::npos)
+      << read_file(dir + "_older.log");
+    EXPECT_EQ(read_file(dir + "/whole/series.csv"), read_file(dir + "/older/series.csv"));
+  }
   // raised: here it does not fire in either part
   ASSERT_EQ(run_cli(common + " -o " + dir + "/parts --restart -s 'MPM/Maximum speed=5'",
                     dir + "_rest.log"),

@@ -243,6 +243,7 @@ namespace geompm
     std::vector<std::size_t> surcharge_points_;     ///< current indices, in order
     std::size_t              surcharge_ranks_ = 0;  ///< loaded points at the start
     double                   surcharge_sign_  = 1;  ///< orients the polyline's normal
+    std::array<double, 2>    surcharge_dead_{{0, 0}}; ///< dead load of one point (its spacing)
     bool                     surcharge_stale_ = true;
     /// Set each loaded point's force to the pressure on its share of the
     /// polyline through the loaded points: f_k = p/2 R(x_{k+1} - x_{k-1}).
