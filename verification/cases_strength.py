@@ -281,6 +281,14 @@ def fe_strength_run(ctx, prm, variant, n, law, w_over_d, window, primary=False,
     """N_steady of an FE T-bar run at D/n to w/D = w_over_d with N averaged
     over w/D in window, per_element increments per element size of
     penetration; law holds the material overrides."""
+    r = ctx.run(prm, variant, fe_strength_overrides(prm, n, law, w_over_d, window,
+                                                    per_element), primary=primary)
+    tbar_fe_details(ctx, r, "_" + variant.split("_")[0])
+    return result(r, "N_steady")
+
+
+def fe_strength_overrides(prm, n, law, w_over_d, window, per_element=20):
+    """The -s overrides of fe_strength_run."""
     speed = 0.5 if prm == "tbar_rate.prm" else 0.125      # D/s
     o = tbar_fe_overrides(n, law)
     o["FE/Increments"] = str(int(round(per_element * n * w_over_d)))
@@ -288,9 +296,17 @@ def fe_strength_run(ctx, prm, variant, n, law, w_over_d, window, primary=False,
     w = "%s, %s" % (g(-window[1] * TBAR_D), g(-window[0] * TBAR_D))
     o["Results/N_steady/Window"] = w
     o["Results/oscillation/Window"] = w
-    r = ctx.run(prm, variant, o, primary=primary)
-    tbar_fe_details(ctx, r, "_" + variant.split("_")[0])
-    return result(r, "N_steady")
+    return o
+
+
+def rate_fe_sweep_error(ctx, label, prm):
+    """FE: error of N at mu = 0.2 against FE 19.24, P2 elements of D/n at the
+    bar, to w/D = 1 with N over [0.6, 1.0] as the full case (the measure of
+    tbar_rate's sweep, so both stand on one plot)."""
+    n = prm["n"]
+    r = ctx.run("tbar_rate.prm", "sweep_mu020_D%d" % n, fe_strength_overrides(
+        "tbar_rate.prm", n, {"Materials/clay/Rate parameter mu": "0.20"}, 1.0, (0.6, 1.0)))
+    return abs(result(r, "N_steady") - RATE_FE["020"]) / RATE_FE["020"], r
 
 
 def fe_strength_resolution(n, window, per_element=20):
@@ -299,7 +315,8 @@ def fe_strength_resolution(n, window, per_element=20):
 
 
 @case("tbar_rate_fe", "FE (RITSS): T-bar in rate-dependent clay, log law mu = 0 ... 0.2, "
-      "within 2 % of the FE table")
+      "within 2 % of the FE table",
+      sweep=Sweep(rate_sweep_resolutions, rate_fe_sweep_error, "N_mu020_error"))
 def tbar_rate_fe(ctx):
     # full: D/20 (where tbar_smooth_fe meets its band within 3 %) to w/D = 1,
     # N over [0.6, 1.0]; quick: D/10 to w/D = 0.3, N over [0.2, 0.3] (N is
