@@ -4,6 +4,7 @@ penalty, incompressible, points per cell). All run prm/tbar_smooth.prm with
 with tolerances that reflect that resolution (the reference MPM is ~7 %
 high at D/10)."""
 
+import functools
 import json
 import os
 
@@ -76,10 +77,12 @@ def tbar_smooth(ctx):
             ctx.measure("rate_difference", abs(nf - ns) / ns, lt(0.02))
 
 
-def rough_sweep_error(ctx, label, prm):
-    """Error of N at alpha = 1 against 11.94 at h = D/n."""
+def rough_sweep_error(ctx, label, prm, overrides=tbar_overrides):
+    """Error of N at alpha = 1 against 11.94 at h = D/n (MPM), or with P2
+    elements of D/n at the bar (overrides=tbar_fe_overrides: tbar_rough_fe's
+    sweep, the same measure, so both stand on one plot)."""
     n = prm["n"]
-    r = ctx.run("tbar_smooth.prm", "sweep_a1_D%d" % n, tbar_overrides(
+    r = ctx.run("tbar_smooth.prm", "sweep_a1_D%d" % n, overrides(
         n, {"Contact/bar/Tangential": "maximum shear", "Contact/bar/Adhesion factor": "1"}))
     return abs(result(r, "N_steady") - N_ROUGH["a1"]) / N_ROUGH["a1"], r
 
@@ -307,18 +310,11 @@ def tbar_smooth_fe(ctx):
     tbar_fe_details(ctx, r)
 
 
-def rough_fe_sweep_error(ctx, label, prm):
-    """FE: error of N at alpha = 1 against 11.94, P2 elements of D/n at the
-    bar (the same measure as tbar_rough's sweep, so both stand on one plot)."""
-    n = prm["n"]
-    r = ctx.run("tbar_smooth.prm", "sweep_a1_D%d" % n, tbar_fe_overrides(
-        n, {"Contact/bar/Tangential": "maximum shear", "Contact/bar/Adhesion factor": "1"}))
-    return abs(result(r, "N_steady") - N_ROUGH["a1"]) / N_ROUGH["a1"], r
-
-
 @case("tbar_rough_fe", "FE (RITSS): rough T-bar, maximum shear alpha = 1 and 0.5, "
       "within 2 % of 11.94 and 10.82",
-      sweep=Sweep(tbar_sweep_resolutions, rough_fe_sweep_error, "N_a1_error"))
+      sweep=Sweep(tbar_sweep_resolutions,
+                  functools.partial(rough_sweep_error, overrides=tbar_fe_overrides),
+                  "N_a1_error"))
 def tbar_rough_fe(ctx):
     # full: D/40 to w/D = 1 (N over 0.6-1.0); quick: D/20 to w/D = 0.3
     # with N over w/D in [0.2, 0.3] (N is steady from w/D ~ 0.1)
