@@ -158,7 +158,23 @@ def tbar_rate(ctx):
         ctx.measure("window_spread", spread, lt(0.01))
 
 
-@case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)")
+def softening_sweep_resolutions(quick):
+    """The softening sweeps' sizes (MPM cells, FE elements at the bar): D/10,
+    D/20, D/40 (quick: D/10), each row the full case's run at xi95 = 10."""
+    return [("D/%d" % n, TBAR_D / n, {"n": n}) for n in ((10,) if quick else (10, 20, 40))]
+
+
+def softening_sweep_error(ctx, label, prm):
+    """Error of N at xi95 = 10 against FE 6.37: tbar_softening's full run
+    (0.25 D/s to w/D = 3, N over [2, 3], graded points) at h = D/n; at
+    D/40 it is tbar_softening_d40's xi95 = 10 run."""
+    n = prm["n"]
+    r = ctx.run("tbar_softening.prm", "sweep_xi10_D%d" % n, softening_overrides(n, "10", False))
+    return abs(steady_n(r) - SOFT_FE["10"]) / SOFT_FE["10"], r
+
+
+@case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)",
+      sweep=Sweep(softening_sweep_resolutions, softening_sweep_error, "N_xi10_error"))
 def tbar_softening(ctx):
     softening_case(ctx, 10 if ctx.quick else 80)
 
@@ -192,42 +208,7 @@ def softening_case(ctx, n):
     N, runs = {}, {}
     for k in keys:
         with ctx.section("xi" + k):
-            o = tbar_grid(n, 9)
-            # soil 0.2 x 0.36 m, the bar from 0.24 down to 0.12 (w/D = 3)
-            o.update(graded_soil(0.2, 0.36, 0.12, "-14400, -14400, 0, -14400"))
-            o["Materials/clay/Softening ductility xi95"] = k
-            if ctx.quick:
-                # CI: to w/D = 2, steady over w/D in [1.5, 2] (half the run time)
-                o["Time/End time"] = "16"
-                o["Results/N_steady/Window"] = "-0.08, -0.06"
-                o["Results/oscillation/Window"] = "-0.08, -0.06"
-            else:
-                o["Bodies/tbar/Velocity function"] = "0; -%s" % g(speed * TBAR_D)
-                o["Time/End time"] = g(3 / speed)
-                o["Output/Series interval"] = g(0.06 * 0.125 / speed)
-                # each D/80 run takes hours: a checkpoint every 15 min, so
-                # that a stopped run goes on (verification/run --resume)
-                o["Output/Checkpoint interval"] = "900"
-            if n == 80:
-                # the first D/80 run (xi95 = 10, pure FLIP on the loaded
-                # row) lost its surcharged surface at w/D 1.5; 1 % PIC on
-                # the loaded points only cut that row's noise 5 x and the
-                # strip's largest xi at w/D 0.5 from 12.4 to 2.2, N over
-                # w/D 0.125-0.5 +0.4 % (theory 9.4)
-                o["MPM/Loaded points FLIP fraction"] = "0.99"
-                # the second (with 0.99) lost it at w/D 1.6 too: a dead
-                # vertical load on the flank of the trough over the bar
-                # (19 degrees at x = 1.3 D) shears the remoulded surface
-                # strip into it; a follower pressure, normal to the surface
-                # as the FE's, held it from the same t = 6 s checkpoint to
-                # w/D 1.75 (theory 7, 9.4)
-                o["Loads/Surcharge/Follower"] = "true"
-            if not ctx.quick or k == "10":
-                # every w/D = 0.5
-                o["Output/Snapshot interval"] = g(0.5 / speed)
-            if k == "10":
-                # CSV snapshots for the s_u/s_u0 field at w/D = 0.5, 1, 1.5, 2
-                o["Output/Snapshot CSV"] = "true"
+            o = softening_overrides(n, k, ctx.quick)
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             runs[k] = r
             N[k] = steady_n(r)
@@ -238,6 +219,49 @@ def softening_case(ctx, n):
                 between(0.2, 0.95) if ctx.quick else REPORT,
                 SOFT_FE["10"] / SOFT_FE["inf"])
     softening_pictures(ctx, runs, n, (1.5, 2.0) if ctx.quick else (2.0, 3.0))
+
+
+def softening_overrides(n, k, quick):
+    """The -s overrides of tbar_softening's run at h = D/n and xi95 = k (a
+    string); quick: the CI variant's. speed: as softening_case."""
+    speed = 0.125 if quick else 0.25  # D/s
+    o = tbar_grid(n, 9)
+    # soil 0.2 x 0.36 m, the bar from 0.24 down to 0.12 (w/D = 3)
+    o.update(graded_soil(0.2, 0.36, 0.12, "-14400, -14400, 0, -14400"))
+    o["Materials/clay/Softening ductility xi95"] = k
+    if quick:
+        # CI: to w/D = 2, steady over w/D in [1.5, 2] (half the run time)
+        o["Time/End time"] = "16"
+        o["Results/N_steady/Window"] = "-0.08, -0.06"
+        o["Results/oscillation/Window"] = "-0.08, -0.06"
+    else:
+        o["Bodies/tbar/Velocity function"] = "0; -%s" % g(speed * TBAR_D)
+        o["Time/End time"] = g(3 / speed)
+        o["Output/Series interval"] = g(0.06 * 0.125 / speed)
+        # each D/80 run takes hours: a checkpoint every 15 min, so
+        # that a stopped run goes on (verification/run --resume)
+        o["Output/Checkpoint interval"] = "900"
+    if n == 80:
+        # the first D/80 run (xi95 = 10, pure FLIP on the loaded
+        # row) lost its surcharged surface at w/D 1.5; 1 % PIC on
+        # the loaded points only cut that row's noise 5 x and the
+        # strip's largest xi at w/D 0.5 from 12.4 to 2.2, N over
+        # w/D 0.125-0.5 +0.4 % (theory 9.4)
+        o["MPM/Loaded points FLIP fraction"] = "0.99"
+        # the second (with 0.99) lost it at w/D 1.6 too: a dead
+        # vertical load on the flank of the trough over the bar
+        # (19 degrees at x = 1.3 D) shears the remoulded surface
+        # strip into it; a follower pressure, normal to the surface
+        # as the FE's, held it from the same t = 6 s checkpoint to
+        # w/D 1.75 (theory 7, 9.4)
+        o["Loads/Surcharge/Follower"] = "true"
+    if not quick or k == "10":
+        # every w/D = 0.5
+        o["Output/Snapshot interval"] = g(0.5 / speed)
+    if k == "10":
+        # CSV snapshots for the s_u/s_u0 field at w/D = 0.5, 1, 1.5, 2
+        o["Output/Snapshot CSV"] = "true"
+    return o
 
 
 def softening_pictures(ctx, runs, n, window):
@@ -341,8 +365,25 @@ def tbar_rate_fe(ctx):
                 between(1.5, 2.3) if ctx.quick else REPORT, RATE_FE["020"] / RATE_FE["0"])
 
 
+# tbar_softening_fe's full run: to w/D = 3, N over [2, 3] as the MPM case,
+# 40 increments per element size of penetration (theory 9.8)
+SOFT_FE_END, SOFT_FE_WINDOW, SOFT_FE_PER_ELEMENT = 3.0, (2.0, 3.0), 40
+
+
+def softening_fe_sweep_error(ctx, label, prm):
+    """FE: error of N at xi95 = 10 against FE 6.37, tbar_softening_fe's full
+    run with P2 elements of D/n at the bar (the measure of tbar_softening's
+    sweep, so both stand on one plot)."""
+    n = prm["n"]
+    r = ctx.run("tbar_softening.prm", "sweep_xi10_D%d" % n, fe_strength_overrides(
+        "tbar_softening.prm", n, {"Materials/clay/Softening ductility xi95": "10"},
+        SOFT_FE_END, SOFT_FE_WINDOW, SOFT_FE_PER_ELEMENT))
+    return abs(result(r, "N_steady") - SOFT_FE["10"]) / SOFT_FE["10"], r
+
+
 @case("tbar_softening_fe", "FE (RITSS): T-bar in strain-softening clay, xi95 = inf ... 10, "
-      "within 3 % of the FE table")
+      "within 3 % of the FE table",
+      sweep=Sweep(softening_sweep_resolutions, softening_fe_sweep_error, "N_xi10_error"))
 def tbar_softening_fe(ctx):
     # full: D/20 to w/D = 3, N over [2, 3] as the MPM case; quick: D/10 to
     # w/D = 1, N over [0.8, 1.0], xi95 = 10 only (the intact bar is
@@ -351,8 +392,8 @@ def tbar_softening_fe(ctx):
     # 7.863, 7.944, 8.010 with 10, 20, 40 per element size of penetration;
     # theory 9.8), so the full case takes 40 (0.025 elements each); the
     # quick one keeps 20
-    n, w_end, window = (10, 1.0, (0.8, 1.0)) if ctx.quick else (20, 3.0, (2.0, 3.0))
-    per_element = 20 if ctx.quick else 40
+    n, w_end, window = (10, 1.0, (0.8, 1.0)) if ctx.quick else (20, SOFT_FE_END, SOFT_FE_WINDOW)
+    per_element = 20 if ctx.quick else SOFT_FE_PER_ELEMENT
     ctx.resolution = fe_strength_resolution(n, window, per_element)
     keys = ("10",) if ctx.quick else tuple(SOFT_FE)
     N = {}
