@@ -4,6 +4,7 @@ the resolutions VERIFICATION.md names (h = D/40 and D/80); quick (CI)
 variants at h = D/10 check that each effect is there and of the right
 size, with tolerances that reflect that resolution."""
 
+import functools
 import os
 
 from cases import Sweep, case, g
@@ -164,12 +165,14 @@ def softening_sweep_resolutions(quick):
     return [("D/%d" % n, TBAR_D / n, {"n": n}) for n in ((10,) if quick else (10, 20, 40))]
 
 
-def softening_sweep_error(ctx, label, prm):
-    """Error of N at xi95 = 10 against FE 6.37: tbar_softening's full run
-    (0.25 D/s to w/D = 3, N over [2, 3], graded points) at h = D/n; at
-    D/40 it is tbar_softening_d40's xi95 = 10 run."""
+def softening_sweep_error(ctx, label, prm, overrides=None):
+    """Error of N at xi95 = 10 against FE 6.37 of the run at h = D/n with
+    overrides(n): by default tbar_softening's full run (0.25 D/s to
+    w/D = 3, N over [2, 3], graded points; at D/40 tbar_softening_d40's
+    xi95 = 10 run); tbar_softening_fe's sweep passes its FE run."""
     n = prm["n"]
-    r = ctx.run("tbar_softening.prm", "sweep_xi10_D%d" % n, softening_overrides(n, "10", False))
+    o = overrides(n) if overrides else softening_overrides(n, "10", False)
+    r = ctx.run("tbar_softening.prm", "sweep_xi10_D%d" % n, o)
     return abs(steady_n(r) - SOFT_FE["10"]) / SOFT_FE["10"], r
 
 
@@ -370,20 +373,19 @@ def tbar_rate_fe(ctx):
 SOFT_FE_END, SOFT_FE_WINDOW, SOFT_FE_PER_ELEMENT = 3.0, (2.0, 3.0), 40
 
 
-def softening_fe_sweep_error(ctx, label, prm):
-    """FE: error of N at xi95 = 10 against FE 6.37, tbar_softening_fe's full
-    run with P2 elements of D/n at the bar (the measure of tbar_softening's
-    sweep, so both stand on one plot)."""
-    n = prm["n"]
-    r = ctx.run("tbar_softening.prm", "sweep_xi10_D%d" % n, fe_strength_overrides(
-        "tbar_softening.prm", n, {"Materials/clay/Softening ductility xi95": "10"},
-        SOFT_FE_END, SOFT_FE_WINDOW, SOFT_FE_PER_ELEMENT))
-    return abs(result(r, "N_steady") - SOFT_FE["10"]) / SOFT_FE["10"], r
+def softening_fe_sweep_overrides(n):
+    """tbar_softening_fe's full xi95 = 10 run with P2 elements of D/n at the
+    bar: its sweep has tbar_softening's measure, so both stand on one plot."""
+    return fe_strength_overrides("tbar_softening.prm", n,
+                                 {"Materials/clay/Softening ductility xi95": "10"},
+                                 SOFT_FE_END, SOFT_FE_WINDOW, SOFT_FE_PER_ELEMENT)
 
 
 @case("tbar_softening_fe", "FE (RITSS): T-bar in strain-softening clay, xi95 = inf ... 10, "
       "within 3 % of the FE table",
-      sweep=Sweep(softening_sweep_resolutions, softening_fe_sweep_error, "N_xi10_error"))
+      sweep=Sweep(softening_sweep_resolutions,
+                  functools.partial(softening_sweep_error, overrides=softening_fe_sweep_overrides),
+                  "N_xi10_error"))
 def tbar_softening_fe(ctx):
     # full: D/20 to w/D = 3, N over [2, 3] as the MPM case; quick: D/10 to
     # w/D = 1, N over [0.8, 1.0], xi95 = 10 only (the intact bar is
