@@ -196,11 +196,7 @@ def tbar_softening_d40(ctx):
 
 def softening_case(ctx, n):
     """tbar_softening's runs (xi95 = inf ... 10) and their results at h = D/n."""
-    # speed (issue 4: at most 4 h per full case on 2 cores): graded points
-    # (half the points, N within 0.15 %) and, in the full case, 0.25 D/s
-    # (J = 0.020; N within +0.3 / -0.2 % of 0.125 D/s at D/20, theory 9.4);
-    # the quick case keeps 0.125 D/s, the rate of that check
-    speed = 0.125 if ctx.quick else 0.25  # D/s
+    speed = softening_speed(ctx.quick)
     ctx.resolution = ("h = D/%d, %g D/s, graded points (2 x 2 per cell within 2D of the "
                       "bar's path, 1 beyond), density scaling 1000, steady over w/D %s" % (
                           n, speed, "1.5-2" if ctx.quick else "2-3"))
@@ -224,10 +220,19 @@ def softening_case(ctx, n):
     softening_pictures(ctx, runs, n, (1.5, 2.0) if ctx.quick else (2.0, 3.0))
 
 
+def softening_speed(quick):
+    """tbar_softening's penetration rate in D/s. Speed (issue 4: at most 4 h
+    per full case on 2 cores): graded points (half the points, N within
+    0.15 %) and, in the full case, 0.25 D/s (J = 0.020; N within +0.3 /
+    -0.2 % of 0.125 D/s at D/20, theory 9.4); the quick case keeps
+    0.125 D/s, the rate of that check."""
+    return 0.125 if quick else 0.25
+
+
 def softening_overrides(n, k, quick):
     """The -s overrides of tbar_softening's run at h = D/n and xi95 = k (a
-    string); quick: the CI variant's. speed: as softening_case."""
-    speed = 0.125 if quick else 0.25  # D/s
+    string); quick: the CI variant's."""
+    speed = softening_speed(quick)
     o = tbar_grid(n, 9)
     # soil 0.2 x 0.36 m, the bar from 0.24 down to 0.12 (w/D = 3)
     o.update(graded_soil(0.2, 0.36, 0.12, "-14400, -14400, 0, -14400"))
