@@ -265,6 +265,13 @@ def softening_overrides(n, k, quick):
         # t = 0, held it to w/D 1.86, then lost it on the trough's flank
         # 1.2 D from the axis (0.90 on the loaded row: 0.05 s later)
         o["Loads/Surcharge/Follower"] = "true"
+        # the point forces leave a deviatoric stress of up to ~0.15 p on
+        # a surface inclined to the grid, which brings the remoulded
+        # flank (s_u,rem = 0.04 p) to yield; the consistent nodal form
+        # balances the stress -p on any surface shape: from the third
+        # run's t = 6.45 s checkpoint it held the flank past w/D 1.86
+        # (theory 7, 9.4)
+        o["Loads/Surcharge/Form"] = "consistent"
     if not quick or k == "10":
         # every w/D = 0.5
         o["Output/Snapshot interval"] = g(0.5 / speed)

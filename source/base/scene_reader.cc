@@ -277,6 +277,17 @@ namespace geompm
                         "pressure x initial point spacing, along the face's normal "
                         "(a dead load, which on a surface that has tilted by theta "
                         "adds a shear traction of about p sin(theta) along it).");
+      prm.declare_entry("Form", "point forces",
+                        Patterns::Selection("point forces|consistent"),
+                        "MPM: point forces = each loaded point carries its share of "
+                        "the load as a point force, spread by its GIMP weights (see "
+                        "Follower); consistent = the nodal forces of the pressure on the "
+                        "current surface of the points' GIMP domains, -p sum_p V_p grad "
+                        "S_ip at the nodes around the loaded points, which balance the "
+                        "internal force of a stress -p node by node on any surface "
+                        "shape (a follower load; point forces leave a spurious "
+                        "deviatoric stress of up to ~0.15 p on a surface inclined to "
+                        "the grid). Needs GIMP.");
       prm.leave_subsection();
       prm.leave_subsection();
     }
@@ -1151,6 +1162,11 @@ namespace geompm
         scene.surcharge.face     = face(prm.get("Face"));
         scene.surcharge.pressure = prm.get_double("Pressure");
         scene.surcharge.follower = prm.get_bool("Follower");
+        scene.surcharge.consistent = prm.get("Form") == "consistent";
+        if (scene.surcharge.consistent && scene.mpm.shape_functions != ShapeFunctionType::gimp)
+          ctx.fail("Loads/Surcharge/Form",
+                   "'consistent' integrates over the GIMP particles' domains; expected "
+                   "MPM/Shape functions = GIMP, or Form = point forces");
         prm.leave_subsection();
       }
       prm.leave_subsection();

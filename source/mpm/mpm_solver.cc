@@ -274,7 +274,7 @@ namespace geompm
         const double f = sc.pressure * spacing * (max_side ? -1. : 1.);
         for (const auto &[key, i] : outer)
           (vertical ? points_.fy : points_.fx)[i] = f;
-        if (sc.follower && outer.size() >= 2)
+        if ((sc.follower && outer.size() >= 2) || sc.consistent)
           {
             // ranks along the face (the map is ordered by position along it)
             surcharge_rank_of_id_.assign(next_point_id_, -1);
@@ -287,7 +287,7 @@ namespace geompm
             surcharge_dead_  = {{vertical ? 0. : f, vertical ? f : 0.}};
             surcharge_stale_ = true;
           }
-        else if (sc.follower)
+        if (sc.follower && outer.size() < 2)
           std::cout << "geompm: note: Loads/Surcharge/Follower = true, but the loaded face has "
                     << outer.size() << " point(s): a follower needs two; the dead load acts"
                     << std::endl;
@@ -522,6 +522,8 @@ namespace geompm
             surcharge_points_.push_back(i);
         surcharge_stale_ = false;
       }
+    if (!scene_.surcharge.follower) // the consistent form needs the points only
+      return;
     const std::size_t n = surcharge_points_.size();
     if (n < 2)
       {
@@ -548,6 +550,102 @@ namespace geompm
           tx *= 2., ty *= 2.;
         P.fx[i] = c * ty;
         P.fy[i] = -c * tx;
+      }
+  }
+
+  void MpmSolver::mark_surcharge_nodes()
+  {
+    // The nodes of the loaded points' stencils and one node around them
+    // (a step in the surface up to about two cells high); the stencil
+    // starts (base nodes) whose 3 x 3 nodes reach one of them, for
+    // points_to_grid to find the points that contribute there.
+    const std::size_t total = std::size_t(n_fields_) * nodes_per_field_;
+    if (surcharge_slot_of_node_.size() != total)
+      {
+        surcharge_slot_of_node_.assign(total, -1);
+        surcharge_near_base_.assign(total, 0);
+        surcharge_near_points_.resize(n_threads_);
+      }
+    for (const std::size_t node : surcharge_nodes_)
+      surcharge_slot_of_node_[node] = -1;
+    std::fill(surcharge_near_base_.begin(), surcharge_near_base_.end(), 0);
+    surcharge_nodes_.clear();
+    constexpr int S = GimpShape::stencil;
+    double        Sx[S], dSx[S], Sy[S], dSy[S];
+    const int     cols = int(row_), rows = int(nodes_per_field_ / row_);
+    for (const std::size_t p : surcharge_points_)
+      {
+        if (points_.mass[p] <= 0)
+          continue;
+        const std::size_t base  = stencil_of_point<GimpShape>(p, Sx, dSx, Sy, dSy);
+        const std::size_t field = base / nodes_per_field_;
+        const int         local = int(base % nodes_per_field_);
+        const int         bx = local % cols, by = local / cols;
+        for (int j = -1; j <= S; ++j)
+          for (int i = -1; i <= S; ++i)
+            {
+              const int x = bx + i, y = by + j;
+              if (x < 0 || y < 0 || x >= cols || y >= rows)
+                continue;
+              const std::size_t node = field * nodes_per_field_ + std::size_t(y) * row_ + x;
+              if (surcharge_slot_of_node_[node] >= 0)
+                continue;
+              surcharge_slot_of_node_[node] = int(surcharge_nodes_.size());
+              surcharge_nodes_.push_back(node);
+              for (int b = 0; b < S; ++b)
+                for (int a = 0; a < S; ++a)
+                  if (x - a >= 0 && y - b >= 0)
+                    surcharge_near_base_[node - std::size_t(b) * row_ - std::size_t(a)] = 1;
+            }
+      }
+    surcharge_node_force_.assign(2 * surcharge_nodes_.size(), 0.);
+    for (auto &list : surcharge_near_points_)
+      list.clear();
+  }
+
+  void MpmSolver::surcharge_to_grid()
+  {
+    // The pressure p on the surface of the union of the points' GIMP
+    // domains: f_i = -p oint n S_i ds = -p int grad S_i dA = -p sum_p V_p
+    // grad Sbar_ip (divergence theorem; GIMP's weights are the domain means
+    // of the hat functions). It is the negative of the internal force of a
+    // uniform stress -p, so it balances that stress node by node whatever
+    // the surface's shape, and follows the surface as it moves. Taken at the
+    // nodes around the loaded points only (at the others the surface is not
+    // loaded); at a node whose stencil lies wholly in the soil it is ~0.
+    const double p  = scene_.surcharge.pressure;
+    constexpr int S = GimpShape::stencil;
+    double        Sx[S], dSx[S], Sy[S], dSy[S];
+    for (const auto &list : surcharge_near_points_)
+      for (const std::size_t q : list)
+        {
+          const std::size_t base = stencil_of_point<GimpShape>(q, Sx, dSx, Sy, dSy);
+          const double      pV   = p * points_.volume[q] * inv_h_;
+          for (int j = 0; j < S; ++j)
+            for (int i = 0; i < S; ++i)
+              {
+                const std::size_t node = base + std::size_t(j) * row_ + std::size_t(i);
+                const int         slot = surcharge_slot_of_node_[node];
+                if (slot < 0)
+                  continue;
+                const double fx = -pV * dSx[i] * Sy[j], fy = -pV * Sx[i] * dSy[j];
+                nodes_[node_stride * node + 3] += fx;
+                nodes_[node_stride * node + 4] += fy;
+                surcharge_node_force_[2 * slot] += fx;
+                surcharge_node_force_[2 * slot + 1] += fy;
+              }
+        }
+  }
+
+  void MpmSolver::add_surcharge_work(const double dt)
+  {
+    // on v**, as the energy bookkeeping takes the work of every force
+    for (std::size_t k = 0; k < surcharge_nodes_.size(); ++k)
+      {
+        const double *n = &nodes_[node_stride * surcharge_nodes_[k]];
+        if (n[0] > 0)
+          external_work_ +=
+            dt * (surcharge_node_force_[2 * k] * n[1] + surcharge_node_force_[2 * k + 1] * n[2]);
       }
   }
 
@@ -617,8 +715,13 @@ namespace geompm
     const double gx = scene_.gravity[0], gy = scene_.gravity[1];
     const double inv_scale = 1. / scene_.mpm.density_scaling;
     const auto & P         = points_;
-    const double *pfx = P.fx.empty() ? nullptr : P.fx.data();
-    const double *pfy = P.fy.empty() ? nullptr : P.fy.data();
+    // the consistent surcharge is added by surcharge_to_grid(), over the
+    // points whose stencils reach its nodes (listed here)
+    const bool    consistent = !P.fx.empty() && scene_.surcharge.consistent;
+    const bool    marked     = consistent && !surcharge_points_.empty();
+    const double *pfx = P.fx.empty() || consistent ? nullptr : P.fx.data();
+    const double *pfy = P.fy.empty() || consistent ? nullptr : P.fy.data();
+    const char *  near_base = marked ? surcharge_near_base_.data() : nullptr;
     constexpr int S   = Shape::stencil;
 
     for_each_chunk(threads_->arena, n_threads_, P.size(), [&](unsigned k, std::size_t b, std::size_t e) {
@@ -628,6 +731,8 @@ namespace geompm
       for (std::size_t p = b; p < e; ++p)
         {
           const std::size_t base = stencil_of_point<Shape>(p, Sx, dSx, Sy, dSy);
+          if (near_base && near_base[base])
+            surcharge_near_points_[k].push_back(p);
           const double m = P.mass[p], mvx = m * P.vx[p], mvy = m * P.vy[p];
           const double mt  = m * inv_scale;
           const double fex = mt * gx + (pfx ? pfx[p] : 0.);
@@ -1008,6 +1113,8 @@ namespace geompm
     const double *pfx = P.fx.empty() ? nullptr : P.fx.data();
     const double *pfy = P.fy.empty() ? nullptr : P.fy.data();
     const bool    loaded_blend = pfx && loaded_flip != flip;
+    // the consistent surcharge's work is taken at the nodes (add_surcharge_work)
+    const bool    consistent_surcharge = scene_.surcharge.consistent;
     constexpr int S   = Shape::stencil;
     std::vector<ChunkStats> stats(n_threads_);
     // Volumetric averaging (anti-locking): L is kept, its trace replaced by
@@ -1185,7 +1292,7 @@ namespace geompm
           const double x = (P.x[p] += ux), y = (P.y[p] += uy);
           const double mt = P.mass[p] * inv_scale;
           st.gravity += mt * (gx * ux + gy * uy);
-          if (pfx)
+          if (pfx && !consistent_surcharge)
             st.external += pfx[p] * ux + pfy[p] * uy;
           if (!averaging)
             update_state(p, L, st, 0.);
@@ -1509,7 +1616,12 @@ namespace geompm
       r.v = r.velocity(time_ + 0.5 * dt);
     if (scene_.mpm.volumetric_averaging != VolumetricAveraging::none)
       gimp ? average_mean_stress<GimpShape>() : average_mean_stress<LinearShape>();
+    const bool consistent_surcharge = scene_.surcharge.consistent && !surcharge_points_.empty();
+    if (consistent_surcharge)
+      mark_surcharge_nodes();
     gimp ? points_to_grid<GimpShape>() : points_to_grid<LinearShape>();
+    if (consistent_surcharge)
+      surcharge_to_grid();
     if (!rigid_.empty())
       gimp ? rigid_points_to_grid<GimpShape>() : rigid_points_to_grid<LinearShape>();
     integrate_grid(dt);
@@ -1521,6 +1633,8 @@ namespace geompm
     if (inflow_body_ >= 0)
       prescribe_inflow(1);
     finish_grid_update();
+    if (consistent_surcharge)
+      add_surcharge_work(dt);
     const bool xpic = !xpic_.empty();
     if (xpic)
       gimp ? xpic_correction<GimpShape>() : xpic_correction<LinearShape>();

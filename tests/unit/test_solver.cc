@@ -318,25 +318,34 @@ TEST(Solver, SurchargeLoadsTheBodyFace)
   // Weightless elastic block, slip sides, fixed base, 10 kPa on its top
   // face; PIC (FLIP fraction 0) damps the loading wave. At rest the
   // vertical stress is the surcharge everywhere below the loaded row.
-  Scene s = surcharged_column();
-  s.bodies[0].outline = {{{0, 0}}, {{0.4, 0}}, {{0.4, 1.0}}, {{0, 1.0}}};
-  MpmSolver solver(s);
-  solver.initialise();
-  for (int k = 0; k < 3000; ++k)
-    solver.advance();
-  const auto &P = solver.points();
-  double      mean = 0;
-  unsigned    n    = 0;
-  for (std::size_t i = 0; i < P.size(); ++i)
-    if (P.y[i] < 0.8)
-      {
-        mean += P.syy[i];
-        ++n;
-      }
-  mean /= n;
-  EXPECT_NEAR(mean, -1e4, 0.005e4);
-  // work done by the surcharge is positive (it pushes the surface down)
-  EXPECT_GT(solver.totals().external_work, 0.);
+  // The same with the consistent form (nodal forces of the pressure on the
+  // points' domains), whose work is taken at the nodes: the work equals the
+  // elastic energy stored (+ what PIC damped), within the energy balance.
+  for (const bool consistent : {false, true})
+    {
+      Scene s = surcharged_column();
+      s.bodies[0].outline  = {{{0, 0}}, {{0.4, 0}}, {{0.4, 1.0}}, {{0, 1.0}}};
+      s.surcharge.consistent = consistent;
+      MpmSolver solver(s);
+      solver.initialise();
+      for (int k = 0; k < 3000; ++k)
+        solver.advance();
+      const auto &P = solver.points();
+      double      mean = 0;
+      unsigned    n    = 0;
+      for (std::size_t i = 0; i < P.size(); ++i)
+        if (P.y[i] < 0.8)
+          {
+            mean += P.syy[i];
+            ++n;
+          }
+      mean /= n;
+      EXPECT_NEAR(mean, -1e4, 0.005e4) << "consistent " << consistent;
+      // work done by the surcharge is positive (it pushes the surface down)
+      EXPECT_GT(solver.totals().external_work, 0.);
+      EXPECT_LT(std::abs(solver.totals().balance_error), 0.02)
+        << "consistent " << consistent;
+    }
 }
 
 // MPM/Loaded points FLIP fraction: a PIC share on the points that carry the
@@ -431,6 +440,59 @@ TEST(Solver, FollowerSurchargeActsNormalToTheCurrentSurface)
             EXPECT_NEAR(worst_angle, theta, 1e-9); // vertical on a tilted face
           }
       }
+}
+
+// Consistent surcharge (Loads/Surcharge/Form = consistent, theory 7): a
+// weightless block whose top falls at 27 degrees to a flat part, at the
+// stress -p the surcharge gives it, von Mises with s_u = 0.06 p (the
+// remoulded clay of the softening T-bar). The nodal forces -p sum V grad S
+// of the pressure on the points' domains balance that stress node by node:
+// after 500 steps no point has moved and none carries a deviatoric stress.
+// As point forces on the loaded row, the same load leaves the points at the
+// slope at yield (a spurious deviatoric stress of the order of 0.1 p).
+TEST(Solver, ConsistentSurchargeHoldsAnInclinedSurfaceAtRest)
+{
+  const double p = 9600;
+  std::map<bool, std::pair<double, double>> worst; // consistent -> (sqrt J2, displacement)
+  for (const bool consistent : {false, true})
+    {
+      Scene s                  = surcharged_column();
+      s.grid.n_cells           = {{20, 26}};
+      s.grid.cell_size         = 0.002;
+      s.materials[0].type      = MaterialType::von_mises;
+      s.materials[0].density   = 611.6;
+      s.materials[0].shear_modulus = 335600;
+      s.materials[0].poisson_ratio = 0.49;
+      s.materials[0].shear_strength = 0.0625 * p;
+      s.mpm.flip_fraction      = 1;
+      s.mpm.density_scaling    = 1000;
+      s.mpm.volumetric_averaging = VolumetricAveraging::cell;
+      s.bodies[0].shape        = "polygon";
+      s.bodies[0].outline      = {{{0, 0}}, {{0.04, 0}}, {{0.04, 0.03}}, {{0.02, 0.03}}, {{0, 0.0402}}};
+      s.bodies[0].points_per_cell = 2;
+      s.bodies[0].initial_stress  = {{-p, -p, 0, -p}};
+      s.surcharge.pressure     = p;
+      s.surcharge.follower     = true;
+      s.surcharge.consistent   = consistent;
+      MpmSolver solver(s);
+      solver.initialise();
+      for (int k = 0; k < 500; ++k)
+        solver.advance();
+      const auto &P = solver.points();
+      double      j2 = 0, u = 0;
+      for (std::size_t i = 0; i < P.size(); ++i)
+        {
+          const double m = (P.sxx[i] + P.syy[i] + P.szz[i]) / 3, dx = P.sxx[i] - m,
+                       dy = P.syy[i] - m, dz = P.szz[i] - m;
+          j2 = std::max(j2, std::sqrt(0.5 * (dx * dx + dy * dy + dz * dz) + P.sxy[i] * P.sxy[i]));
+          u  = std::max(u, std::hypot(P.x[i] - P.x0[i], P.y[i] - P.y0[i]));
+        }
+      worst[consistent] = {j2, u};
+    }
+  EXPECT_LT(worst[true].first, 1e-9 * p);
+  EXPECT_LT(worst[true].second, 1e-12);
+  EXPECT_GT(worst[false].first, 0.05 * p); // point forces: at yield (s_u = 0.0625 p)
+  EXPECT_GT(worst[false].second, 1e-5);    // and moving
 }
 
 // Graded seeding (theory 9.4): a column split into two bodies of the same

@@ -258,6 +258,11 @@ namespace geompm
     /// its current length (a follower load, as the FE's); false: a fixed
     /// force p x initial spacing along the face's normal (dead load)
     bool follower = false;
+    /// MPM: false: each loaded point carries its share of the load as a
+    /// point force (Form = point forces); true: the nodal forces of the
+    /// pressure on the surface of the points' GIMP domains, -p sum_p V_p
+    /// grad Sbar_ip at the nodes around the loaded points (Form = consistent)
+    bool consistent = false;
   };
 
   /// The s_u of a maximum-shear interface tau_max = alpha s_u.

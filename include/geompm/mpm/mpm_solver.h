@@ -237,8 +237,9 @@ namespace geompm
     double        mass_in_ = 0, mass_out_ = 0;     ///< true mass fed in / deleted
     double        energy_in_ = 0, energy_out_ = 0; ///< their kinetic + elastic energy
     std::uint32_t next_point_id_ = 0;
-    // Follower surcharge (Loads/Surcharge/Follower): the loaded points in
-    // order along the face, found by their ids after every sort
+    // Follower or consistent surcharge (Loads/Surcharge/Follower, Form):
+    // the loaded points in order along the face, found by their ids after
+    // every sort
     std::vector<int>         surcharge_rank_of_id_; ///< -1 = not loaded
     std::vector<std::size_t> surcharge_points_;     ///< current indices, in order
     std::size_t              surcharge_ranks_ = 0;  ///< loaded points at the start
@@ -248,6 +249,22 @@ namespace geompm
     /// Set each loaded point's force to the pressure on its share of the
     /// polyline through the loaded points: f_k = p/2 R(x_{k+1} - x_{k-1}).
     void update_follower_surcharge();
+    // Consistent surcharge (Loads/Surcharge/Form = consistent): the nodes
+    // around the loaded points, the points whose stencils reach them (found
+    // by points_to_grid, per thread), and the nodal forces added there
+    std::vector<int>                      surcharge_slot_of_node_; ///< -1 = not loaded
+    std::vector<char>                     surcharge_near_base_;    ///< stencil starts reaching one
+    std::vector<std::size_t>              surcharge_nodes_;
+    std::vector<double>                   surcharge_node_force_;   ///< x, y per loaded node
+    std::vector<std::vector<std::size_t>> surcharge_near_points_;
+    /// Mark the nodes of the loaded points' stencils, and one node around.
+    void mark_surcharge_nodes();
+    /// Add f_i = -p sum_p V_p grad Sbar_ip at the marked nodes, over the
+    /// points near them: the pressure p on the surface of the points' GIMP
+    /// domains around the loaded points.
+    void surcharge_to_grid();
+    /// The work of those nodal forces on the updated grid velocity.
+    void add_surcharge_work(double dt);
     /// Feed new columns of points at the left face as the fed layer advances.
     void feed_inflow(double dt);
     /// The feeding zone's nodes move at the inflow velocity (after the walls).
