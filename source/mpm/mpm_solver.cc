@@ -555,49 +555,68 @@ namespace geompm
 
   void MpmSolver::mark_surcharge_nodes()
   {
-    // The nodes of the loaded points' stencils and one node around them
-    // (a step in the surface up to about two cells high); the stencil
-    // starts (base nodes) whose 3 x 3 nodes reach one of them, for
-    // points_to_grid to find the points that contribute there.
+    // The loaded surface's nodes: in each column of nodes, the rows from
+    // two below the lowest to two above the highest stencil row of the
+    // loaded points whose stencils lie within two columns of it. A step
+    // in the surface, where neighbouring loaded points lie at different
+    // heights, is covered over its whole height; a cavity deeper in the
+    // soil is not (it closes under the soil's own stress, as with point
+    // forces). The stencil starts (base nodes) whose 3 x 3 nodes reach a
+    // marked node let points_to_grid find the points that contribute.
+    constexpr int S = GimpShape::stencil, reach = 2;
     const std::size_t total = std::size_t(n_fields_) * nodes_per_field_;
+    const int         cols = int(row_), rows = int(nodes_per_field_ / row_);
     if (surcharge_slot_of_node_.size() != total)
       {
         surcharge_slot_of_node_.assign(total, -1);
         surcharge_near_base_.assign(total, 0);
         surcharge_near_points_.resize(n_threads_);
+        surcharge_column_lo_.resize(cols);
+        surcharge_column_hi_.resize(cols);
       }
     for (const std::size_t node : surcharge_nodes_)
       surcharge_slot_of_node_[node] = -1;
-    std::fill(surcharge_near_base_.begin(), surcharge_near_base_.end(), 0);
+    for (const std::size_t base : surcharge_bases_)
+      surcharge_near_base_[base] = 0;
     surcharge_nodes_.clear();
-    constexpr int S = GimpShape::stencil;
-    double        Sx[S], dSx[S], Sy[S], dSy[S];
-    const int     cols = int(row_), rows = int(nodes_per_field_ / row_);
+    surcharge_bases_.clear();
+    std::fill(surcharge_column_lo_.begin(), surcharge_column_lo_.end(), rows);
+    std::fill(surcharge_column_hi_.begin(), surcharge_column_hi_.end(), -1);
+    double      Sx[S], dSx[S], Sy[S], dSy[S];
+    std::size_t field = 0;
     for (const std::size_t p : surcharge_points_)
       {
         if (points_.mass[p] <= 0)
           continue;
         const std::size_t base  = stencil_of_point<GimpShape>(p, Sx, dSx, Sy, dSy);
-        const std::size_t field = base / nodes_per_field_;
-        const int         local = int(base % nodes_per_field_);
-        const int         bx = local % cols, by = local / cols;
-        for (int j = -1; j <= S; ++j)
-          for (int i = -1; i <= S; ++i)
-            {
-              const int x = bx + i, y = by + j;
-              if (x < 0 || y < 0 || x >= cols || y >= rows)
-                continue;
-              const std::size_t node = field * nodes_per_field_ + std::size_t(y) * row_ + x;
-              if (surcharge_slot_of_node_[node] >= 0)
-                continue;
-              surcharge_slot_of_node_[node] = int(surcharge_nodes_.size());
-              surcharge_nodes_.push_back(node);
-              for (int b = 0; b < S; ++b)
-                for (int a = 0; a < S; ++a)
-                  if (x - a >= 0 && y - b >= 0)
-                    surcharge_near_base_[node - std::size_t(b) * row_ - std::size_t(a)] = 1;
-            }
+        field                   = base / nodes_per_field_;
+        const int local = int(base % nodes_per_field_), bx = local % cols, by = local / cols;
+        for (int c = std::max(0, bx - reach); c <= std::min(cols - 1, bx + S - 1 + reach); ++c)
+          {
+            surcharge_column_lo_[c] = std::min(surcharge_column_lo_[c], std::max(0, by - reach));
+            surcharge_column_hi_[c] =
+              std::max(surcharge_column_hi_[c], std::min(rows - 1, by + S - 1 + reach));
+          }
       }
+    const std::size_t offset = field * nodes_per_field_;
+    for (int c = 0; c < cols; ++c)
+      for (int r = surcharge_column_lo_[c]; r <= surcharge_column_hi_[c]; ++r)
+        {
+          const std::size_t node = offset + std::size_t(r) * row_ + std::size_t(c);
+          surcharge_slot_of_node_[node] = int(surcharge_nodes_.size());
+          surcharge_nodes_.push_back(node);
+          for (int b = 0; b < S; ++b)
+            for (int a = 0; a < S; ++a)
+              if (c >= a && r >= b)
+                {
+                  const std::size_t start = node - std::size_t(b) * row_ - std::size_t(a);
+                  if (!surcharge_near_base_[start])
+                    {
+                      surcharge_near_base_[start] = 1;
+                      surcharge_bases_.push_back(start);
+                    }
+                }
+        }
     surcharge_node_force_.assign(2 * surcharge_nodes_.size(), 0.);
     for (auto &list : surcharge_near_points_)
       list.clear();

@@ -257,7 +257,10 @@ namespace geompm
     std::vector<std::size_t>              surcharge_nodes_;
     std::vector<double>                   surcharge_node_force_;   ///< x, y per loaded node
     std::vector<std::vector<std::size_t>> surcharge_near_points_;
-    /// Mark the nodes of the loaded points' stencils, and one node around.
+    std::vector<std::size_t>              surcharge_bases_; ///< the marked stencil starts
+    std::vector<int> surcharge_column_lo_, surcharge_column_hi_; ///< marked rows per column
+    /// Mark the loaded surface's nodes: per column of nodes, the rows of
+    /// the nearby loaded points' stencils, two more either side.
     void mark_surcharge_nodes();
     /// Add f_i = -p sum_p V_p grad Sbar_ip at the marked nodes, over the
     /// points near them: the pressure p on the surface of the points' GIMP
