@@ -443,21 +443,28 @@ TEST(Solver, FollowerSurchargeActsNormalToTheCurrentSurface)
 }
 
 // Consistent surcharge (Loads/Surcharge/Form = consistent, theory 7): a
-// weightless block whose top falls at 27 degrees to a flat part, at the
-// stress -p the surcharge gives it, von Mises with s_u = 0.06 p (the
+// weightless block whose top falls at 27 degrees to a flat part (and one
+// with a vertical step of 10 cells), at the stress -p the surcharge gives it, von Mises with s_u = 0.06 p (the
 // remoulded clay of the softening T-bar). The nodal forces -p sum V grad S
 // of the pressure on the points' domains balance that stress node by node:
 // after 500 steps no point has moved and none carries a deviatoric stress.
 // As point forces on the loaded row, the same load leaves the points at the
-// slope at yield (a spurious deviatoric stress of the order of 0.1 p).
+// slope (the step) at yield (a spurious deviatoric stress of order 0.1 p).
 TEST(Solver, ConsistentSurchargeHoldsAnInclinedSurfaceAtRest)
 {
   const double p = 9600;
+  // the 27-degree top, and a vertical step of 10 cells (its face is loaded
+  // over its whole height, not only near the loaded points at its ends)
+  const std::vector<std::vector<std::array<double, 2>>> tops = {
+    {{{0, 0}}, {{0.04, 0}}, {{0.04, 0.03}}, {{0.02, 0.03}}, {{0, 0.0402}}},
+    {{{0, 0}}, {{0.04, 0}}, {{0.04, 0.03}}, {{0.02, 0.03}}, {{0.02, 0.05}}, {{0, 0.05}}}};
+  for (const auto &outline : tops)
+  {
   std::map<bool, std::pair<double, double>> worst; // consistent -> (sqrt J2, displacement)
   for (const bool consistent : {false, true})
     {
       Scene s                  = surcharged_column();
-      s.grid.n_cells           = {{20, 26}};
+      s.grid.n_cells           = {{20, 30}};
       s.grid.cell_size         = 0.002;
       s.materials[0].type      = MaterialType::von_mises;
       s.materials[0].density   = 611.6;
@@ -468,7 +475,7 @@ TEST(Solver, ConsistentSurchargeHoldsAnInclinedSurfaceAtRest)
       s.mpm.density_scaling    = 1000;
       s.mpm.volumetric_averaging = VolumetricAveraging::cell;
       s.bodies[0].shape        = "polygon";
-      s.bodies[0].outline      = {{{0, 0}}, {{0.04, 0}}, {{0.04, 0.03}}, {{0.02, 0.03}}, {{0, 0.0402}}};
+      s.bodies[0].outline      = outline;
       s.bodies[0].points_per_cell = 2;
       s.bodies[0].initial_stress  = {{-p, -p, 0, -p}};
       s.surcharge.pressure     = p;
@@ -493,6 +500,7 @@ TEST(Solver, ConsistentSurchargeHoldsAnInclinedSurfaceAtRest)
   EXPECT_LT(worst[true].second, 1e-12);
   EXPECT_GT(worst[false].first, 0.05 * p); // point forces: at yield (s_u = 0.0625 p)
   EXPECT_GT(worst[false].second, 1e-5);    // and moving
+  }
 }
 
 // Graded seeding (theory 9.4): a column split into two bodies of the same
