@@ -268,9 +268,9 @@ def softening_overrides(n, k, quick):
         # the point forces leave a deviatoric stress of up to ~0.15 p on
         # a surface inclined to the grid, which brings the remoulded
         # flank (s_u,rem = 0.04 p) to yield; the consistent nodal form
-        # balances the stress -p on any surface shape: from the third
-        # run's t = 6.45 s checkpoint it held the flank past w/D 1.86
-        # (theory 7, 9.4)
+        # balances the stress -p on any surface shape, steps included:
+        # continued from the third run's t = 6.45 s checkpoint it held
+        # the flank past w/D 1.86 (theory 7, 9.4)
         o["Loads/Surcharge/Form"] = "consistent"
     if not quick or k == "10":
         # every w/D = 0.5
