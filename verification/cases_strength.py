@@ -202,7 +202,7 @@ def softening_case(ctx, n):
                           n, speed, "1.5-2" if ctx.quick else "2-3"))
     if n == 80:
         ctx.resolution += (", FLIP fraction 0.99 on the loaded (surcharged) row, the "
-                           "surcharge a follower pressure")
+                           "surcharge a follower pressure in its consistent nodal form")
     keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
     N, runs = {}, {}
     for k in keys:
