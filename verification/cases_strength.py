@@ -186,7 +186,7 @@ def tbar_softening(ctx):
       "(five runs in about 2.5 h on 2 cores; no quick variant: tbar_softening's is its CI check)",
       quick_variant=False)
 def tbar_softening_d40(ctx):
-    # VERIFICATION.md B sets h = D/80, about 3 h per run on this machine
+    # VERIFICATION.md B sets h = D/80, about 2.4 h per run on this machine
     # alone (theory 9.4): a sitting holds at most one, and the first two D/80
     # runs (xi95 = 10, dead-load surcharge) lost their surcharged surface at
     # w/D 1.5-1.6. D/40 is the finest resolution whose five runs fit in
