@@ -14,6 +14,10 @@ gtest_discover_tests(unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 add_test(NAME vlib_resume
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/test_vlib.py $<TARGET_FILE:geompm>)
 set_tests_properties(vlib_resume PROPERTIES LABELS unit TIMEOUT 120)
+# verification/report's table of the full runs kept in verification/archive
+add_test(NAME vlib_report
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/test_report.py)
+set_tests_properties(vlib_report PROPERTIES LABELS unit TIMEOUT 60)
 
 # Coarse variants of the verification cases (minutes in all).
 foreach(case bar_vibration two_disks objectivity geostatic

@@ -40,14 +40,34 @@ class Sweep:
         self.reference = reference
 
 
-def case(name, description, sweep=None, quick_variant=True):
+class ArchivedCheck:
+    """What verification/report shows of one run kept in
+    verification/archive/<case>/ (vlib --archive): the key of the full
+    case it stands for, its value read from the run's summary.json (NaN
+    when the case would not take it as a result), the reference and the
+    full case's target; order places it in the case's table."""
+
+    def __init__(self, order, key, value, reference, target):
+        self.order = order
+        self.key = key
+        self.value = value
+        self.reference = reference
+        self.target = target
+
+
+def case(name, description, sweep=None, quick_variant=True, archived=None):
     """Registers a case. quick_variant=False: the case has no CI variant of
-    its own (--quick refuses it, --all --quick leaves it out)."""
+    its own (--quick refuses it, --all --quick leaves it out).
+    archived(run, summary) -> ArchivedCheck or None: how verification/report
+    reads the finished runs of the case's full variant kept in
+    verification/archive/<case>/, for a full case whose runs take more
+    than one sitting (its result file is written only when all are done)."""
     def deco(fn):
         fn.case_name = name
         fn.description = description
         fn.sweep = sweep
         fn.quick_variant = quick_variant
+        fn.archived = archived
         CASES[name] = fn
         return fn
     return deco

@@ -6,8 +6,9 @@ size, with tolerances that reflect that resolution."""
 
 import functools
 import os
+import re
 
-from cases import Sweep, case, g
+from cases import ArchivedCheck, Sweep, case, g
 from cases_penetration import TBAR_D, result, tbar_fe_details, tbar_fe_overrides
 from vlib import REPORT, RESULTS_DIR, between, lt
 
@@ -17,6 +18,7 @@ RATE_FE = {"0": 9.95, "005": 12.44, "010": 14.70, "015": 16.97, "020": 19.24}
 RATE_MU = {"0": "0", "005": "0.05", "010": "0.10", "015": "0.15", "020": "0.20"}
 RATE_REF_MPM = {"0": 10.30, "005": 12.81, "010": 15.31, "015": 17.65, "020": 20.12}
 SOFT_FE = {"inf": 9.95, "50": 8.99, "25": 8.21, "15": 7.17, "10": 6.37}
+SOFT_TOLERANCE = 0.04  # tbar_softening's full case: within 4 % of the FE (issue 4)
 
 
 def softening_key(xi95):
@@ -176,8 +178,24 @@ def softening_sweep_error(ctx, label, prm, overrides=None):
     return abs(steady_n(r) - SOFT_FE["10"]) / SOFT_FE["10"], r
 
 
+def softening_archived(run, summary):
+    """A full tbar_softening run (xi<k>_D80) kept in verification/archive:
+    its N_steady against the FE with the full case's 4 %, as steady_n
+    takes it (no result when soil left the grid)."""
+    m = re.fullmatch(r"xi(\w+)_D80", run)
+    if not m or m.group(1) not in SOFT_FE:
+        return None
+    k = m.group(1)
+    res = summary.get("results") or {}
+    value = res.get("N_steady", NAN) if res.get("final_mass_out", 0) <= 0 else NAN
+    fe = SOFT_FE[k]
+    return ArchivedCheck(list(SOFT_FE).index(k), softening_key(k), value, fe,
+                         between(fe * (1 - SOFT_TOLERANCE), fe * (1 + SOFT_TOLERANCE)))
+
+
 @case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)",
-      sweep=Sweep(softening_sweep_resolutions, softening_sweep_error, "N_xi10_error"))
+      sweep=Sweep(softening_sweep_resolutions, softening_sweep_error, "N_xi10_error"),
+      archived=softening_archived)
 def tbar_softening(ctx):
     softening_case(ctx, 10 if ctx.quick else 80)
 
@@ -211,7 +229,7 @@ def softening_case(ctx, n):
             r = ctx.run("tbar_softening.prm", "xi%s_D%d" % (k, n), o, primary=(k == "inf"))
             runs[k] = r
             N[k] = steady_n(r)
-            ctx.measure(softening_key(k), N[k], fe_target(ctx, SOFT_FE[k], 0.04, k == "inf"),
+            ctx.measure(softening_key(k), N[k], fe_target(ctx, SOFT_FE[k], SOFT_TOLERANCE, k == "inf"),
                         SOFT_FE[k])
     # softening must lower the resistance towards (not below) remoulded flow
     ctx.measure("softening_ratio_xi10", N.get("10", NAN) / N.get("inf", NAN),

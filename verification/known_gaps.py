@@ -22,6 +22,14 @@ GAPS = {
         "As `tbar_rate`: our FE's gain at D/20 is 2.157 against the FE "
         "reference's 1.934; with every rate divided by 12 it gives 1.934 "
         "(N 18.884 at mu = 0.2; `tbar_rate_operative --fe`, theory 9.4)."),
+    "tbar_softening": (
+        "At h = D/80 the softened bar's N falls below the FE's while the "
+        "intact bar's does not: xi95 = 50 gives 9.029, 8.944, 8.328 at "
+        "D/20, D/40, D/80 and xi95 = 10 6.540, 6.235, 5.900, against "
+        "9.954, 9.869, 9.847 for xi95 = inf. The remoulded bands of a "
+        "local softening law take the width of the cells, so the "
+        "softened N depends on h; at D/40 (`tbar_softening_d40`) all five "
+        "are within 4 % of the FE (theory 9.4, 9.9)."),
     "tbar_softening_fe": (
         "xi95 = 10 is low: 5.957 (-6.5 %) with the case's 2400 "
         "increments, 6.07-6.11 (-4.1 to -4.7 %) with 4800-9600, and lower "
