@@ -39,9 +39,13 @@ foreach(case bar_vibration two_disks objectivity geostatic
                        ENVIRONMENT "GEOMPM_BIN=$<TARGET_FILE:geompm>" TIMEOUT 7200)
 endforeach()
 
-# The softening T-bars' full cases run longer than the others (about 2 h
-# and 3.5 h on 2 cores); tbar_softening_d40 is full only (tbar_softening's
-# quick variant is its CI check)
+# The strength-law T-bars' full cases run longer than the others on 2 cores
+# (measured: tbar_rate 13 206 s with its window check and half-rate runs,
+# tbar_softening_fe 6473 s, tbar_softening_d40 12 857 s; tbar_softening at
+# D/80 five runs of 2.4-2.7 h); tbar_softening_d40 is full only
+# (tbar_softening's quick variant is its CI check)
+set_tests_properties(verification.tbar_rate PROPERTIES TIMEOUT 21600)
+set_tests_properties(verification.tbar_softening PROPERTIES TIMEOUT 57600)
 set_tests_properties(verification.tbar_softening_fe PROPERTIES TIMEOUT 14400)
 add_test(NAME verification.tbar_softening_d40
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/verification/run tbar_softening_d40
