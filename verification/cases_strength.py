@@ -193,6 +193,23 @@ def softening_archived(run, summary):
                          between(fe * (1 - SOFT_TOLERANCE), fe * (1 + SOFT_TOLERANCE)))
 
 
+def softening_archived_picture(runs, png):
+    """N - w/D of the kept D/80 runs [(run, folder)] beside their FE values
+    (the case's N picture, drawn for the part of the table that is done)."""
+    import plot_strength
+    series = []
+    for run, folder in runs:
+        k = re.fullmatch(r"xi(\w+)_D80", run).group(1)
+        series.append(("xi95 = %s, h = D/80 (kept run)" % k,
+                       os.path.join(folder, "series.csv"), SOFT_FE[k]))
+    plot_strength.plot_softening_curves(
+        series, TBAR_D, png, "T-bar in strain-softening clay (MPM, delta_rem = 0.2): "
+        "the kept D/80 runs", "FE (VERIFICATION.md B)", (2.0, 3.0))
+
+
+softening_archived.picture = softening_archived_picture
+
+
 @case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)",
       sweep=Sweep(softening_sweep_resolutions, softening_sweep_error, "N_xi10_error"),
       archived=softening_archived)

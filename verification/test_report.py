@@ -4,8 +4,9 @@ verification/archive/<case>/: each run is read by its case's reader
 (tbar_softening: N_steady of xi<k>_D80 against the FE with 4 %), in the
 case's order, with its error and pass; a run that lost soil through the
 free face is no result (as steady_n takes it), a run of another name is
-left out, the known gap is printed under a failing row only, and a
-failing quick run does not print the full runs' known gap.
+left out, the kept runs' N - w/D is drawn and linked when a PNG path is
+given, the known gap is printed under a failing row only, and a failing
+quick run does not print the full runs' known gap.
 
 usage: verification/test_report.py   (ctest: vlib_report)"""
 
@@ -68,9 +69,16 @@ def main():
         check("soil out of the grid: no value, no pass",
               "| nan |" in rows[2] and "**no**" in rows[2])
         check("the known gap under a failing row", any("What is known" in ln for ln in lines))
+        for run in ("xiinf_D80", "xi50_D80"):  # the picture reads the kept series
+            with open(os.path.join(arch, "tbar_softening", run, "series.csv"), "w") as f:
+                f.write("time,tbar_disp_y,tbar_Ny\n0,0,0\n6,-0.06,9\n12,-0.12,8.5\n")
+        shutil.rmtree(os.path.join(arch, "tbar_softening", "xi10_D80"))
+        png = os.path.join(tmp, "kept.png")
+        lines = report.archived_table("tbar_softening", reader, arch, png, tmp)
+        check("with a PNG path: the kept runs drawn and linked",
+              os.path.getsize(png) > 1000 and "![tbar_softening kept runs](kept.png)" in lines)
 
         shutil.rmtree(os.path.join(arch, "tbar_softening", "xi50_D80"))
-        shutil.rmtree(os.path.join(arch, "tbar_softening", "xi10_D80"))
         lines = report.archived_table("tbar_softening", reader, arch)
         check("all rows pass: no known gap", not any("What is known" in ln for ln in lines))
         check("no reader or no folder: no table",
