@@ -61,7 +61,9 @@ def case(name, description, sweep=None, quick_variant=True, archived=None):
     archived(run, summary) -> ArchivedCheck or None: how verification/report
     reads the finished runs of the case's full variant kept in
     verification/archive/<case>/, for a full case whose runs take more
-    than one sitting (its result file is written only when all are done)."""
+    than one sitting (its result file is written only when all are done);
+    a picture([(run, folder)], png) attribute of it, when there is one,
+    draws those runs for the report."""
     def deco(fn):
         fn.case_name = name
         fn.description = description

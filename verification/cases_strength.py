@@ -178,14 +178,20 @@ def softening_sweep_error(ctx, label, prm, overrides=None):
     return abs(steady_n(r) - SOFT_FE["10"]) / SOFT_FE["10"], r
 
 
+def full_run_xi95(run):
+    """xi95 (a SOFT_FE key) of a full tbar_softening run named xi<k>_D80,
+    None for any other run."""
+    m = re.fullmatch(r"xi(\w+)_D80", run)
+    return m.group(1) if m and m.group(1) in SOFT_FE else None
+
+
 def softening_archived(run, summary):
     """A full tbar_softening run (xi<k>_D80) kept in verification/archive:
     its N_steady against the FE with the full case's 4 %, as steady_n
     takes it (no result when soil left the grid)."""
-    m = re.fullmatch(r"xi(\w+)_D80", run)
-    if not m or m.group(1) not in SOFT_FE:
+    k = full_run_xi95(run)
+    if k is None:
         return None
-    k = m.group(1)
     res = summary.get("results") or {}
     value = res.get("N_steady", NAN) if res.get("final_mass_out", 0) <= 0 else NAN
     fe = SOFT_FE[k]
@@ -197,17 +203,15 @@ def softening_archived_picture(runs, png):
     """N - w/D of the kept D/80 runs [(run, folder)] beside their FE values
     (the case's N picture, drawn for the part of the table that is done)."""
     import plot_strength
-    series = []
-    for run, folder in runs:
-        k = re.fullmatch(r"xi(\w+)_D80", run).group(1)
-        series.append(("xi95 = %s, h = D/80 (kept run)" % k,
-                       os.path.join(folder, "series.csv"), SOFT_FE[k]))
+    series = [("xi95 = %s, h = D/80 (kept run)" % full_run_xi95(run),
+               os.path.join(folder, "series.csv"), SOFT_FE[full_run_xi95(run)])
+              for run, folder in runs]
     plot_strength.plot_softening_curves(
         series, TBAR_D, png, "T-bar in strain-softening clay (MPM, delta_rem = 0.2): "
         "the kept D/80 runs", "FE (VERIFICATION.md B)", (2.0, 3.0))
 
 
-softening_archived.picture = softening_archived_picture
+softening_archived.picture = softening_archived_picture  # report: the kept runs' picture
 
 
 @case("tbar_softening", "T-bar in strain-softening clay, xi95 = inf ... 10 (FE table)",
