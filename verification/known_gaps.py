@@ -25,7 +25,8 @@ GAPS = {
     "tbar_softening": (
         "At h = D/80 the softened bar's N falls below the FE's while the "
         "intact bar's does not: xi95 = 50 gives 9.029, 8.944, 8.328 at "
-        "D/20, D/40, D/80, xi95 = 25 8.218, 7.982, 7.474 and xi95 = 10 "
+        "D/20, D/40, D/80, xi95 = 25 8.218, 7.982, 7.474, xi95 = 15 "
+        "7.262, 7.030, 6.637 and xi95 = 10 "
         "6.540, 6.235, 5.900, against "
         "9.954, 9.869, 9.847 for xi95 = inf. The remoulded bands of a "
         "local softening law take the width of the cells, so the "
