@@ -11,6 +11,7 @@
 #include "threading.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -2224,6 +2225,11 @@ namespace geompm
     const double T       = scene_.time.end_time;
     const auto   start   = clock::now();
     auto         last_progress = start, last_checkpoint = start;
+    // the last progress lines' (wall seconds, fraction done): the time left
+    // at the recent rate, beside the average's (a run on a machine whose
+    // speed changes, or whose flow grows costlier, shows it at once)
+    std::array<std::pair<double, double>, 6> recent_progress{};
+    unsigned                                 n_progress = 0;
     const double        time_start    = time_;
     const unsigned long step_at_start = step_;
     double       compute_seconds = compute_before_;
@@ -2331,12 +2337,19 @@ namespace geompm
             if (scene_.time.max_steps > step_at_start)
               frac = std::max(frac, double(step_ - step_at_start) /
                                       double(scene_.time.max_steps - step_at_start));
+            const auto [then, frac_then] =
+              n_progress < recent_progress.size() ? std::pair<double, double>(0., 0.) :
+                                                    recent_progress[n_progress % recent_progress.size()];
+            recent_progress[n_progress++ % recent_progress.size()] = {elapsed, frac};
             std::cout << "  step " << std::setw(8) << step_ << "  t = " << std::setprecision(4)
                       << std::scientific << time_ << " / " << T << "  dt = " << dt_
                       << std::defaultfloat << "  points " << points_.size() << "  "
                       << std::fixed << std::setprecision(0) << elapsed << " s, about "
-                      << (frac > 0 ? elapsed * (1 - frac) / frac : 0.) << " s left"
-                      << std::defaultfloat << std::setprecision(6) << std::endl;
+                      << (frac > 0 ? elapsed * (1 - frac) / frac : 0.) << " s left";
+            if (frac > frac_then && then > 0)
+              std::cout << " (" << (elapsed - then) * (1 - frac) / (frac - frac_then)
+                        << " s at the rate of the last " << elapsed - then << " s)";
+            std::cout << std::defaultfloat << std::setprecision(6) << std::endl;
           }
         if (scene_.output.checkpoint_interval > 0 &&
             std::chrono::duration<double>(s1 - last_checkpoint).count() >=
