@@ -2337,9 +2337,8 @@ namespace geompm
             if (scene_.time.max_steps > step_at_start)
               frac = std::max(frac, double(step_ - step_at_start) /
                                       double(scene_.time.max_steps - step_at_start));
-            const auto [then, frac_then] =
-              n_progress < recent_progress.size() ? std::pair<double, double>(0., 0.) :
-                                                    recent_progress[n_progress % recent_progress.size()];
+            // six lines back; (0, 0), and no second estimate, until the ring has filled
+            const auto [then, frac_then] = recent_progress[n_progress % recent_progress.size()];
             recent_progress[n_progress++ % recent_progress.size()] = {elapsed, frac};
             std::cout << "  step " << std::setw(8) << step_ << "  t = " << std::setprecision(4)
                       << std::scientific << time_ << " / " << T << "  dt = " << dt_
