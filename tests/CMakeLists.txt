@@ -42,7 +42,7 @@ endforeach()
 # The strength-law T-bars' full cases run longer than the others on 2 cores
 # (measured: tbar_rate 13 206 s with its window check and half-rate runs,
 # tbar_softening_fe 6473 s, tbar_softening_d40 12 857 s; tbar_softening at
-# D/80 five runs of 2.4-2.7 h); tbar_softening_d40 is full only
+# D/80 five runs of 2.4-3.3 h, 14.0 h in all); tbar_softening_d40 is full only
 # (tbar_softening's quick variant is its CI check)
 set_tests_properties(verification.tbar_rate PROPERTIES TIMEOUT 21600)
 set_tests_properties(verification.tbar_softening PROPERTIES TIMEOUT 57600)

@@ -31,7 +31,7 @@ GAPS = {
         "9.954, 9.869, 9.847 for xi95 = inf. The remoulded bands of a "
         "local softening law take the width of the cells, so the "
         "softened N depends on h; at D/40 (`tbar_softening_d40`) all five "
-        "are within 4 % of the FE (theory 9.4, 9.9)."),
+        "are within 4 % of the FE; at D/80 only xi95 = inf is (theory 9.4, 9.9)."),
     "tbar_softening_fe": (
         "xi95 = 10 is low: 5.957 (-6.5 %) with the case's 2400 "
         "increments, 6.07-6.11 (-4.1 to -4.7 %) with 4800-9600, and lower "
