@@ -44,9 +44,18 @@ subsection Bodies
 end
 )";
 
+  /// A scratch path of this test's own: ctest runs the discovered tests as
+  /// separate processes side by side (-j2), so a shared name would race.
+  std::string temp_path(const std::string &name)
+  {
+    const auto *info = ::testing::UnitTest::GetInstance()->current_test_info();
+    return ::testing::TempDir() + "geompm_" + info->test_suite_name() + "_" + info->name() + "_" +
+           name;
+  }
+
   std::string write(const std::string &name, const std::string &text)
   {
-    const std::string path = ::testing::TempDir() + name;
+    const std::string path = temp_path(name);
     std::ofstream(path) << text;
     return path;
   }
@@ -79,7 +88,7 @@ end
     return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   }
 
-  /// Run the executable on @p prm with output to TempDir()/@p name and the
+  /// Run the executable on @p prm with output to temp_path(@p name) and the
   /// given extra arguments; returns the exit status and stderr.
   struct CliRun
   {
@@ -88,7 +97,7 @@ end
   };
   CliRun run_cli(const std::string &prm, const std::string &name, const std::string &args = "")
   {
-    const std::string out = ::testing::TempDir() + name;
+    const std::string out = temp_path(name);
     const std::string cmd = std::string(GEOMPM_BINARY) + " " + prm + " -o " + out + " " + args +
                             " > /dev/null 2> " + out + ".err";
     const int status = std::system(cmd.c_str());
