@@ -382,7 +382,8 @@ namespace geompm
   double MpmSolver::point_energy(const std::size_t p) const
   {
     const auto & P = points_;
-    const double m = P.mass[p] / scene_.mpm.density_scaling;
+    // the inertial (scaled) mass, the basis of every kinetic term (theory 6)
+    const double m = P.mass[p];
     return 0.5 * m * (P.vx[p] * P.vx[p] + P.vy[p] * P.vy[p]) + point_elastic_energy(p);
   }
 
@@ -449,10 +450,10 @@ namespace geompm
             if (slot == 1)
               {
                 const double jx = n[0] * (v0 - n[1]), jy = n[0] * (0. - n[2]);
-                const double ms = 1. / scene_.mpm.density_scaling;
-                external_work_ += ms * jx * v0;
+                // the nodal (inertial) mass, as Geo-contact's and the walls' terms
+                external_work_ += jx * v0;
                 boundary_dissipation_ -=
-                  ms * (jx * (0.5 * (v0 + n[3]) - v0) + jy * (0.5 * (0. + n[4])));
+                  jx * (0.5 * (v0 + n[3]) - v0) + jy * (0.5 * (0. + n[4]));
               }
             n[slot]     = v0;
             n[slot + 1] = 0.;
@@ -977,7 +978,7 @@ namespace geompm
                      change[k] = sum;
                    });
     for (const double c : change)
-      transfer_dissipation_ += 0.5 * c / scene_.mpm.density_scaling;
+      transfer_dissipation_ += 0.5 * c; // the nodal (inertial) mass, as E_k
   }
 
   template <class Shape>
@@ -1300,7 +1301,7 @@ namespace geompm
             {
               const double vx = fl * (P.vx[p] + dvx) + pc * sharex;
               const double vy = fl * (P.vy[p] + dvy) + pc * sharey;
-              st.kinetic_change += 0.5 * P.mass[p] * inv_scale *
+              st.kinetic_change += 0.5 * P.mass[p] *
                                    (vx * vx + vy * vy - P.vx[p] * P.vx[p] - P.vy[p] * P.vy[p]);
               P.vx[p] = vx;
               P.vy[p] = vy;
@@ -1309,7 +1310,7 @@ namespace geompm
           const double vx = pass == g2p_full ? fl * (P.vx[p] + dvx) + pc * sharex : P.vx[p];
           const double vy = pass == g2p_full ? fl * (P.vy[p] + dvy) + pc * sharey : P.vy[p];
           if constexpr (pass == g2p_full)
-            st.kinetic_change += 0.5 * P.mass[p] * inv_scale *
+            st.kinetic_change += 0.5 * P.mass[p] *
                                  (vx * vx + vy * vy - P.vx[p] * P.vx[p] - P.vy[p] * P.vy[p]);
           P.vx[p]         = vx;
           P.vy[p]         = vy;
@@ -1773,8 +1774,8 @@ namespace geompm
     const auto &P = points_;
     for (std::size_t p = 0; p < P.size(); ++p)
       {
-        const double m = P.mass[p];
-        t.mass += m;
+        const double m = P.mass[p]; // inertial: s times the true mass
+        t.mass += m / scene_.mpm.density_scaling;
         t.momentum_x += m * P.vx[p];
         t.momentum_y += m * P.vy[p];
         t.kinetic += 0.5 * m * (P.vx[p] * P.vx[p] + P.vy[p] * P.vy[p]);

@@ -106,18 +106,24 @@ TEST(Solver, FreeFlightConservesMomentumAndTranslates)
       s.mpm.threads = threads;
       MpmSolver solver(s);
       solver.initialise();
-      const double x0 = solver.points().x[0];
+      double x0 = 0;
+      for (std::size_t i = 0; i < solver.points().size(); ++i)
+        if (solver.points().id[i] == 0)
+          x0 = solver.points().x[i];
       const double dt = solver.advance();
       const auto   t  = solver.totals();
       EXPECT_NEAR(t.momentum_x, 2.0 * t.mass, 1e-12 * t.mass);
       EXPECT_NEAR(t.momentum_y, 0.0, 1e-12 * t.mass);
       // point 0 may have moved in the sort; find by id
-      const auto &P = solver.points();
+      const auto &P     = solver.points();
+      bool        found = false;
       for (std::size_t i = 0; i < P.size(); ++i)
         if (P.id[i] == 0)
           {
+            found = true;
             EXPECT_NEAR(P.x[i], x0 + 2.0 * dt, 1e-14);
           }
+      EXPECT_TRUE(found) << "point 0 is to be in the store";
     }
 }
 
@@ -699,7 +705,14 @@ TEST(Solver, StopDetectionEndsARunAtRest)
   EXPECT_GE(solver.time(), 0.05);
   std::ifstream f("unit_stop_detection/summary.json");
   std::string   json((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  EXPECT_NE(json.find("\"stop_time\": 0.01"), std::string::npos) << json;
+  // the block is at rest from the start; the first check falls at the
+  // first series row, the first step at or after t = 0.01 s (steps of
+  // 0.4 h / c_p = 1.15 ms)
+  const auto at = json.find("\"stop_time\": ");
+  ASSERT_NE(at, std::string::npos) << json;
+  const double stop_time = std::stod(json.substr(at + 13));
+  EXPECT_GE(stop_time, 0.01) << json;
+  EXPECT_LT(stop_time, 0.01 + solver.stable_time_step()) << json;
 }
 
 // Stop measure = fronts: a probed block at rest ends the run although a
@@ -945,4 +958,37 @@ TEST(Solver, NodalAveragingReachesAPointAloneInItsCell)
   ASSERT_EQ(peak2, peak);
   for (std::size_t p = 0; p < P.size(); ++p)
     EXPECT_NEAR(two->points().sxx[p], P.sxx[p], 1e-9) << p;
+}
+
+// Density scaling s multiplies the inertia by s while gravity keeps the
+// true weight (theory 4, 6). The scheme then conserves the energy of the
+// scaled inertia: the kinetic energy and every kinetic loss (here the PIC
+// share of the transfer) are counted with the inertial mass s m, and the
+// balance closes as at s = 1. (Counting the transfer loss with the true
+// mass, as the code once did, left -3.1 % at s = 100 in a collapsing
+// column, against -0.09 % at s = 1.) The series' mass is the true mass.
+TEST(Solver, DensityScalingKeepsTheEnergyBalanceInTheInertialMass)
+{
+  for (const double scaling : {1., 100.})
+    {
+      Scene s            = block_scene(1e6, 1000, 0.0);
+      s.grid.n_cells     = {{24, 12}};
+      s.grid.boundary    = {{BoundaryType::slip, BoundaryType::free, BoundaryType::fixed,
+                             BoundaryType::free}};
+      s.gravity          = {{0, -9.81}};
+      s.materials[0].type           = MaterialType::von_mises;
+      s.materials[0].shear_strength = 2000;
+      s.bodies[0].outline = {{{0.0, 0.0}}, {{0.8, 0.0}}, {{0.8, 0.8}}, {{0.0, 0.8}}};
+      s.mpm.flip_fraction   = 0.95;
+      s.mpm.density_scaling = scaling;
+      s.time.end_time       = 0.5 * std::sqrt(scaling);
+      s.output.series_interval = 0.1 * std::sqrt(scaling);
+      s.output.directory = scaling > 1 ? "unit_scaling_100" : "unit_scaling_1";
+      MpmSolver solver(s);
+      ASSERT_EQ(solver.run(), 0);
+      const auto t = solver.totals();
+      EXPECT_NEAR(t.mass, 1000 * 0.64, 1e-9 * 640) << "the true mass, at s = " << scaling;
+      EXPECT_GT(t.transfer_dissipation, 0.02 * t.gravity_work) << "the PIC share is to matter";
+      EXPECT_LT(std::abs(t.balance_error), 0.005) << "s = " << scaling;
+    }
 }

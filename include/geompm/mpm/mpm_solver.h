@@ -85,6 +85,9 @@ namespace geompm
 
     struct Totals
     {
+      /// true mass; under density scaling s the momentum, the kinetic
+      /// energy and the numerical dissipations are those of the inertial
+      /// mass s m, the basis in which the scheme's energy balance closes
       double mass = 0, momentum_x = 0, momentum_y = 0;
       double kinetic = 0, elastic = 0;
       double plastic_work = 0, gravity_work = 0, external_work = 0;
