@@ -316,7 +316,10 @@ namespace geompm
                         "nu (below 0.5).");
       prm.declare_entry("Undrained shear strength", "0", Patterns::Double(0),
                         "s_u [Pa], yield sqrt(J2) = s_u (von Mises); with a strength "
-                        "law (below) s_um, the strength at the datum and reference rate.");
+                        "law (below) s_um, the strength at the datum and the reference "
+                        "rate (log, power law) or at zero rate (Herschel-Bulkley, whose "
+                        "strength at the reference rate is (1 + eta) s_um: give that as "
+                        "Reference strength instead).");
       // Strength law (SPEC 4): s_u = (s_um + k z) R(gamma_dot) D(xi)
       prm.declare_entry("Strength gradient", "0", Patterns::Double(0),
                         "k [Pa/m]: s_u0 = s_um + k z with z = max(0, Strength datum - y0), "
@@ -1072,6 +1075,34 @@ namespace geompm
                                           std::array<double, 2>{{0., 0.}};
           }
           b.rigid = scene.materials[b.material_index].type == MaterialType::rigid;
+          if (b.rigid && (b.shape == "rectangle" || b.shape == "band" || b.shape == "circle" ||
+                          b.shape == "half-circle"))
+            {
+              // Geo-contact takes its normal from the rigid mass gradient;
+              // in a body thinner than a cell the two faces' gradients
+              // cancel at the nodes inside it and soil falls through (a
+              // plate h/2 thick on a node row let a block through in
+              // 0.4 s). A wedge's apex or a polygon's corner is left to
+              // the user.
+              const double thickness =
+                b.shape == "circle"      ? 2. * b.radius :
+                b.shape == "half-circle" ? b.radius :
+                b.shape == "band" ?
+                  std::hypot(b.outline[2][0] - b.outline[1][0], b.outline[2][1] - b.outline[1][1]) :
+                  std::min(b.bounding_box()[2] - b.bounding_box()[0],
+                           b.bounding_box()[3] - b.bounding_box()[1]);
+              if (thickness < (1. - 1e-9) * scene.grid.cell_size)
+                {
+                  std::ostringstream s;
+                  s << "a rigid body " << thickness << " thick is thinner than the cell size "
+                    << scene.grid.cell_size << ": soil passes through a body thinner than one "
+                    << "cell; expected at least one cell";
+                  ctx.fail(where + (b.shape == "rectangle" ? "Rectangle" :
+                                    b.shape == "band"      ? "Band" :
+                                                             "Radius"),
+                           s.str());
+                }
+            }
           if (b.rigid && (b.front_direction[0] != 0 || b.front_direction[1] != 0))
             ctx.fail(where + "Front direction", "a front-toe probe needs a deformable body");
           b.inflow_velocity = prm.get_double("Inflow velocity");

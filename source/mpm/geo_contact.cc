@@ -244,7 +244,12 @@ namespace geompm
                 if (!prescribed)
                   {
                     const double g = std::hypot(R.grad_x[node], R.grad_y[node]);
-                    if (mr >= c.boundary_threshold * full_mass && g < deep_gradient * full_mass / h)
+                    // (or no gradient at all: the mid-plane of a body about
+                    // a cell thick, where the two faces' gradients cancel
+                    // to round-off and g / |g| would be noise or NaN)
+                    if ((mr >= c.boundary_threshold * full_mass &&
+                         g < deep_gradient * full_mass / h) ||
+                        !(g > 1e-9 * full_mass / h))
                       {
                         // deep inside the body, where the mass field is flat
                         // and its gradient gives no normal: soil that got

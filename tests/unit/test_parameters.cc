@@ -398,3 +398,27 @@ TEST(BadInput, ModulusFollowingStrengthOnElasticMaterial)
   EXPECT_NE(msg.find("Materials/clay/Shear modulus follows strength"), std::string::npos) << msg;
   EXPECT_NE(msg.find("von Mises"), std::string::npos) << msg;
 }
+
+// A rigid body thinner than one cell lets soil through (the two faces' mass
+// gradients cancel at the nodes inside it; theory 9.2): rectangles, bands
+// and circles must be at least one cell thick, and exactly one cell is fine.
+TEST(BadInput, RigidBodyThinnerThanACell)
+{
+  auto scene = [](const std::string &plate) {
+    std::string t = replace(valid, "  set Names = clay\n", "  set Names = clay, steel\n");
+    t = replace(t, "    set Undrained shear strength = 1000\n  end\nend",
+                "    set Undrained shear strength = 1000\n  end\n  subsection steel\n"
+                "    set Type = rigid\n    set Density = 7800\n  end\nend");
+    t = replace(t, "set Names = soil\n", "set Names = soil, plate\n");
+    t = replace(t, "    set Initial velocity = 0.1*x; 0\n  end\nend",
+                "    set Initial velocity = 0.1*x; 0\n  end\n  subsection plate\n"
+                "    set Material = steel\n    set Shape = rectangle\n    set Rectangle = " +
+                  plate + "\n  end\nend\nsubsection Contact\n  set Pairs = c\n  subsection c\n"
+                          "    set Soil material = clay\n    set Rigid body = plate\n  end\nend\n");
+    return t;
+  };
+  const std::string msg = error_of(scene("0.2, 0.6, 1.8, 0.65"));
+  EXPECT_NE(msg.find("Bodies/plate/Rectangle"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("thinner than the cell size"), std::string::npos) << msg;
+  EXPECT_EQ(error_of(scene("0.2, 0.6, 1.8, 0.7")), "") << "one cell thick is enough";
+}
