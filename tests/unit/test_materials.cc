@@ -28,12 +28,32 @@ TEST(VonMises, ReturnLandsOnYieldSurface)
   double       s[4] = {-2e3, -1e3, 300, -1.5e3};
   const double L[4] = {0.02, 0.015, -0.004, -0.01};
   const double p0   = (s[0] + s[1] + s[3]) / 3.;
+  // the trial state: the same step with a strength it cannot reach
+  double trial[4] = {s[0], s[1], s[2], s[3]};
+  EXPECT_EQ(vm.update(L, 1.0, trial, 1e30), 0.);
   const double dxi  = vm.update(L, 1.0, s, m.shear_strength);
-  EXPECT_GT(dxi, 0.);
-  EXPECT_NEAR(sqrt_j2(s), m.shear_strength, 1e-9 * m.shear_strength);
-  // radial return keeps the mean stress of the trial state
+  // J2 written out here (sxx, syy, sxy, szz; the out-of-plane deviator
+  // counts), not through the code's sqrt_j2
+  auto j2 = [](const double *t) {
+    const double p = (t[0] + t[1] + t[3]) / 3.;
+    return 0.5 * ((t[0] - p) * (t[0] - p) + (t[1] - p) * (t[1] - p) + (t[3] - p) * (t[3] - p)) +
+           t[2] * t[2];
+  };
+  const double q_trial = std::sqrt(j2(trial));
+  ASSERT_GT(q_trial, 2 * m.shear_strength) << "the step is to go well past yield";
+  EXPECT_NEAR(std::sqrt(j2(s)), m.shear_strength, 1e-9 * m.shear_strength);
+  // SPEC 4: dxi = (sqrt(J2_trial) - s_u) / G
+  EXPECT_NEAR(dxi, (q_trial - m.shear_strength) / m.shear_modulus, 1e-12);
+  // radial return: the deviator is the trial one scaled by s_u / q_trial,
+  // the mean stress that of the trial state
+  const double pt = (trial[0] + trial[1] + trial[3]) / 3., p = (s[0] + s[1] + s[3]) / 3.;
+  const double r  = m.shear_strength / q_trial;
+  EXPECT_NEAR(p, pt, 1e-9 * std::abs(pt));
+  for (const int c : {0, 1, 3})
+    EXPECT_NEAR(s[c] - p, r * (trial[c] - pt), 1e-9 * m.shear_strength) << "component " << c;
+  EXPECT_NEAR(s[2], r * trial[2], 1e-9 * m.shear_strength);
   const double K = m.bulk_modulus();
-  EXPECT_NEAR((s[0] + s[1] + s[3]) / 3., p0 + K * (L[0] + L[3]), 1e-6 * K * 0.01);
+  EXPECT_NEAR(p, p0 + K * (L[0] + L[3]), 1e-6 * K * 0.01);
 }
 
 TEST(VonMises, ElasticBelowYield)

@@ -30,11 +30,20 @@ TEST(GimpShape, PartitionOfUnityAndZeroGradientSum)
   for (double lp : {0.5 / 1, 0.5 / 2, 0.5 / 3, 0.5 / 4})
     for (double r = 0.013; r < 3.0; r += 0.0371)
       {
-        double S[3], dS[3];
-        GimpShape::weights(r, std::min(lp, 0.49), S, dS);
+        double    S[3], dS[3];
+        const int first = GimpShape::weights(r, std::min(lp, 0.49), S, dS);
         EXPECT_NEAR(S[0] + S[1] + S[2], 1., 1e-14) << "r = " << r;
         EXPECT_NEAR(dS[0] + dS[1] + dS[2], 0., 1e-13) << "r = " << r;
-        // first moment: sum S_i x_i = x_p (linear completeness)
+        // first moment: sum S_i x_i = x_p, sum dS_i x_i = 1 (linear
+        // completeness: a linear field is carried exactly, with its gradient)
+        double m1 = 0, g1 = 0;
+        for (int k = 0; k < 3; ++k)
+          {
+            m1 += S[k] * (first + k);
+            g1 += dS[k] * (first + k);
+          }
+        EXPECT_NEAR(m1, r, 1e-13) << "r = " << r << ", lp = " << lp;
+        EXPECT_NEAR(g1, 1., 1e-13) << "r = " << r << ", lp = " << lp;
       }
 }
 

@@ -258,10 +258,11 @@ TEST(StrengthKernel, MovingAverageStartUpAndWindow)
         }
       else
         {
-          // the recursion g <- g + (g_k - g)/N_t after step N_t
-          double g = 0;
-          for (unsigned k = 1; k <= 40; ++k)
-            g += (rates[k - 1] - g) / std::min(k, n_t);
+          // closed form of g <- g + (g_k - g)/N_t after step N_t: the mean
+          // at k = 10 is (2 x 0.125 + 8 x 0.5)/10 = 0.425; 14 steps at 0.5
+          // then 16 at 0.25 relax it by (1 - 1/N_t) per step
+          const double g24 = 0.5 - (0.5 - 0.425) * std::pow(0.9, 14);
+          const double g   = 0.25 + (g24 - 0.25) * std::pow(0.9, 16);
           EXPECT_NEAR(p.rate(), g, tight * g);
           EXPECT_GT(std::abs(p.rate() - 0.25), 1e-3); // not the window's value
         }
@@ -574,5 +575,10 @@ TEST(StrengthSolver, MemoryOnlyForRateLawsAndHistoryFollowsPoints)
       EXPECT_GE(su[p], 1000.);
       max = std::max(max, su[p]);
     }
-  EXPECT_GT(max, 1000. * 1.5); // the shear flow is well above gamma_dot_ref
+  // The flow v_x = 2 y^2 shears at 4 y; the top row of points (y = 0.475)
+  // at 1.9 /s has s_u = 1000 (1 + 0.2 log10(1.9 / 3e-6)) = 2160 Pa (2148
+  // measured after 45 steps, 0.03 s, in which the flow decelerates a
+  // little). 30 Pa is a factor 1.4 on the rate: the solver's rate path
+  // taking gamma_dot with a factor 2 or sqrt(3) (48-60 Pa) fails.
+  EXPECT_NEAR(max, 1000. * (1 + 0.2 * std::log10(1.9 / 3e-6)), 30.);
 }
