@@ -101,6 +101,7 @@ namespace geompm
     Vector<double>            du, rhs, f_internal, f_external;
     std::vector<std::array<double, n_state>> state, trial; // per Gauss point
     std::vector<double>       cell_strength;               // mean current s_u per cell
+    std::vector<double>       cell_initial_strength;       // mean s_u0(z0) per cell
     unsigned                  n_plastic = 0;
     double                    time_since_remesh = 0;
 
@@ -257,6 +258,7 @@ namespace geompm
     std::map<types::global_dof_index, unsigned> node_of; // x dof -> contact node
     contact_nodes.clear();
     cell_strength.assign(tria.n_active_cells(), law.s_um);
+    cell_initial_strength.assign(tria.n_active_cells(), law.s_um);
     for (const auto &cell : dof.active_cell_iterators())
       for (const unsigned f : cell->face_indices())
         {
@@ -580,8 +582,8 @@ namespace geompm
                       (contact.interface_strength == InterfaceStrength::current ?
                          cell_strength[n.cell] :
                        contact.interface_strength == InterfaceStrength::reference ?
-                         law.initial_strength(n.X[1]) * law.rate_factor(law.reference_rate) :
-                         law.initial_strength(n.X[1]));
+                         cell_initial_strength[n.cell] * law.rate_factor(law.reference_rate) :
+                         cell_initial_strength[n.cell]);
             // regularised (rate-like) friction: tau = limit tanh(slip /
             // s_reg) with s_reg a tenth of the structure's displacement in
             // this increment, so a node that slides reaches the limit and
@@ -639,13 +641,18 @@ namespace geompm
     const unsigned nq = quadrature.size();
     for (unsigned c = 0; c < tria.n_active_cells(); ++c)
       {
-        double s = 0;
+        // s_u0 of the soil's initial depth, carried by the Gauss points
+        // through the re-meshes (the node's current y would shift a depth
+        // profile with the soil's motion)
+        double s = 0, s0 = 0;
         for (unsigned q = 0; q < nq; ++q)
           {
             const auto &st = state[c * nq + q];
             s += strength(st);
+            s0 += st[s_su0];
           }
-        cell_strength[c] = s / nq;
+        cell_strength[c]         = s / nq;
+        cell_initial_strength[c] = s0 / nq;
       }
   }
 
