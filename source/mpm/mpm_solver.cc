@@ -450,10 +450,13 @@ namespace geompm
             if (slot == 1)
               {
                 const double jx = n[0] * (v0 - n[1]), jy = n[0] * (0. - n[2]);
-                // the nodal (inertial) mass, as Geo-contact's and the walls' terms
+                // the nodal (inertial) mass, as Geo-contact's and the walls'
+                // terms. The node ends at v** = (v0, 0): the feed's impulse
+                // does the work j_x v0, and the node loses, beyond what the
+                // force's work on v** and that impulse account for, exactly
+                // m |v_old - v**|^2 / 2, as a wall does (apply_boundary_conditions)
                 external_work_ += jx * v0;
-                boundary_dissipation_ -=
-                  jx * (0.5 * (v0 + n[3]) - v0) + jy * (0.5 * (0. + n[4]));
+                boundary_dissipation_ += 0.5 * n[0] * ((n[3] - v0) * (n[3] - v0) + n[4] * n[4]);
               }
             n[slot]     = v0;
             n[slot + 1] = 0.;
@@ -913,22 +916,27 @@ namespace geompm
       for (unsigned f = 0; f < n_fields_; ++f)
         {
           double *n = &nodes_[node_stride * (std::size_t(f) * nodes_per_field_ + node)];
-          // the wall's impulse j = -m v* on the constrained components does
-          // no work (the wall is at rest) but changes the node's kinetic
-          // energy by j.(v_c + v_old)/2 = -m v* v_old / 2 (v_old = p/m in
-          // slots 3, 4, as in Geo-contact): the energy a wall absorbs from
-          // the points' velocity towards it (FLIP keeps some), written as
-          // boundary_dissipation. Only in the main pass (slot 1).
+          // A constrained component ends the step at v** = 0. Its grid
+          // kinetic energy goes from m v_old^2 / 2 to 0 (v_old = p/m in
+          // slots 3, 4, the velocity the points brought; FLIP keeps some
+          // towards a wall), and the bookkeeping credits the force with its
+          // work on v** (0) and the wall (at rest) with none: the node
+          // loses exactly m v_old^2 / 2, whatever the force:
+          // boundary_dissipation, >= 0. (Counting only the impulse's share
+          // j (v** + v_old)/2 = -m v* v_old / 2, as for a Geo-contact node,
+          // left dt f v_old / 2 out: over 200 periods of the fixed-free bar
+          // that booked -30 % of its energy as a wall's dissipation,
+          // theory 6.) Only in the main pass (slot 1).
           if (type == BoundaryType::fixed)
             {
               if (slot == 1)
-                boundary_dissipation_ += 0.5 * n[0] * (n[1] * n[3] + n[2] * n[4]);
+                boundary_dissipation_ += 0.5 * n[0] * (n[3] * n[3] + n[4] * n[4]);
               n[slot] = n[slot + 1] = 0.;
             }
           else
             {
               if (slot == 1)
-                boundary_dissipation_ += 0.5 * n[0] * n[1 + normal] * n[3 + normal];
+                boundary_dissipation_ += 0.5 * n[0] * n[3 + normal] * n[3 + normal];
               n[slot + normal] = 0.;
             }
         }
