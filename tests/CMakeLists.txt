@@ -20,7 +20,7 @@ add_test(NAME vlib_report
 set_tests_properties(vlib_report PROPERTIES LABELS unit TIMEOUT 60)
 
 # Coarse variants of the verification cases (minutes in all).
-foreach(case bar_vibration two_disks objectivity geostatic
+foreach(case bar_vibration stress_long two_disks objectivity geostatic
              tbar_smooth tbar_rough tbar_penalty stress_ppc
              block_runout strip_footing wedge pipe_nc tbar_rate tbar_softening
              stress_incompressible runout_rotated runout_physical runout_softening

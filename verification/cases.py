@@ -16,11 +16,14 @@ params)`` runs one resolution and returns its error against the reference
 To add a case: write a function below, decorate it, add its prm file.
 """
 
+import glob
 import math
+import os
 
 import numpy as np
 
-from vlib import REPORT, column, ge, loglog_slope, lt, zero_crossings
+from vlib import (REPORT, between, column, ge, loglog_slope, lt,
+                  read_csv_columns, zero_crossings)
 
 CASES = {}
 
@@ -182,6 +185,11 @@ def bar_vibration(ctx):
     ctx.resolution = ("N=%d along L (h=%g), %g periods; L2 meshes N=%s "
                       "and %d, dt=%g" % (N_period, BAR_L / N_period,
                                          end / BAR_T, meshes, N_l2, dt))
+    # quick (N = 20, 2 periods): measured 0.0011 (2026-12-16); the sweep's
+    # N = 10 gives 0.0041. 0.02 is ~20x the measured value: it only catches
+    # a gross error (T ~ sqrt(rho/E): a 2 % error in the wave speed, 4 % in
+    # E/rho, e.g. a wrong modulus or mass), not the resolution's; the full
+    # 0.005 is the target of VERIFICATION.md A
     ctx.expect("period_error", lt(0.02 if quick else 0.005), 0.0)
     # full: < 0.01 over 3 periods at N = 50. The energy oscillates with an
     # amplitude that shrinks with h (about 0.022 at N = 20), so the coarse
@@ -230,6 +238,93 @@ def bar_vibration(ctx):
 
 
 # ==========================================================================
+# stress_long (VERIFICATION.md E): bar_vibration's bar for 200 periods
+
+LONG_PERIODS = 200
+LONG_WINDOW = 20      # periods at the start and at the end compared
+LONG_SERIES = 0.1     # s between series rows: T/100
+
+
+def long_energy(run):
+    """From the series of a long bar run: energy_drift = max |E - E0|/E0
+    over the run (E = kinetic + elastic; NaN when a row is not finite),
+    energy_growth = max (E - E0)/E0 over the last LONG_WINDOW periods minus
+    that over the first (the upper envelope of E: it rises only if the
+    energy grows), the least-squares trend of (E - E0)/E0 per period, the
+    drift in each window and the time reached."""
+    s = run.series()
+    t = column(s, "time")
+    E = column(s, "kinetic_energy") + column(s, "elastic_energy")
+    rel = (E - E[0]) / E[0]
+    ok = bool(np.all(np.isfinite(rel)))
+    first = t <= LONG_WINDOW * BAR_T
+    last = t >= t[-1] - LONG_WINDOW * BAR_T
+    nan = float("nan")
+    return {"energy_drift": float(np.max(np.abs(rel))) if ok else nan,
+            "energy_growth": float(np.max(rel[last]) - np.max(rel[first])) if ok else nan,
+            "energy_trend_per_period": float(np.polyfit(t / BAR_T, rel, 1)[0]) if ok else nan,
+            "energy_drift_first": float(np.max(np.abs(rel[first]))) if ok else nan,
+            "energy_drift_last": float(np.max(np.abs(rel[last]))) if ok else nan,
+            "time": float(t[-1])}
+
+
+@case("stress_long", "bar_vibration's fixed-free bar for 200 periods: energy bounded, "
+      "no growth")
+def stress_long(ctx):
+    # quick N = 20, full N = 50 (bar_vibration's meshes), both the 200
+    # periods of VERIFICATION.md (2000 s; quick 0.5 s, full 2.1 s on one
+    # core)
+    N = 20 if ctx.quick else 50
+    end = LONG_PERIODS * BAR_T
+    ctx.resolution = ("N=%d along L (h=%g), %d periods (t = %g s), CFL 0.5, series every "
+                      "%g s" % (N, BAR_L / N, LONG_PERIODS, end, LONG_SERIES))
+    # Measured (2026-12-24, 4c82c44): E falls steadily, about linearly in
+    # time (trend -2.2e-4 E0 per period at N = 50, -7.7e-4 at N = 20: the
+    # grid transfer's dissipation, shrinking with h), under bar_vibration's
+    # oscillation of ~1 % (N = 50) and ~2 % (N = 20); so the drift is the
+    # loss at the end: 0.0516 (full) and 0.171 (quick). The bounds are
+    # those plus ~15 % (0.06, 0.2): the values are deterministic (no
+    # round-off at this level), so the bounds fail a loss ~15 % faster
+    # than today's, or a growth of that size.
+    ctx.expect("energy_drift", lt(0.2 if ctx.quick else 0.06), 0.0)
+    # no growth: the upper envelope of (E - E0)/E0 over the last 20 periods
+    # must not rise above that over the first 20 by more than 0.1 % of E0
+    # (measured: -0.039 full, -0.144 quick, the loss; a scheme that kept
+    # E exactly would give 0 +- round-off; 0.1 % over 180 periods is
+    # 6e-6 E0 per period, 1/40 of the full variant's loss rate).
+    # (max |E - E0| in the last window against the first cannot be the
+    # check: the steady loss makes it 4x larger at the end.)
+    ctx.expect("energy_growth", lt(0.001), 0.0)
+    ctx.expect("periods_run", ge(LONG_PERIODS - 1e-6), LONG_PERIODS)
+    with ctx.section("run"):
+        r = ctx.run("bar_vibration.prm", "N%d" % N,
+                    bar_overrides(N, end_time=end, series_interval=LONG_SERIES),
+                    primary=True)
+        m = long_energy(r)
+        ctx.measure("energy_drift", m["energy_drift"])
+        ctx.measure("energy_growth", m["energy_growth"])
+        ctx.measure("periods_run", m["time"] / BAR_T)
+        ctx.measure("energy_trend_per_period", m["energy_trend_per_period"], REPORT, 0.0)
+        ctx.measure("energy_drift_first_%d_periods" % LONG_WINDOW, m["energy_drift_first"],
+                    REPORT)
+        ctx.measure("energy_drift_last_%d_periods" % LONG_WINDOW, m["energy_drift_last"],
+                    REPORT)
+        period, _, zc = bar_period(r)
+        ctx.measure("period", period, REPORT, BAR_T)
+        # the solver's own balance (summary.json), reported: -0.043 at N = 50
+        # after 200 periods, the bar's real loss (0.0028 J, 4.5 % of E0)
+        # that no column explains (the time integration). Until the walls'
+        # loss was booked exactly (2026-12-24, theory 6) it was -0.35: the
+        # fixed end booked -0.019 J (-30 % of E0) as boundary_dissipation
+        res = r.summary.get("results", {})
+        ctx.measure("energy_balance_error",
+                    float(res.get("final_energy_balance_error", float("nan"))), REPORT)
+        ctx.detail("final_boundary_dissipation", res.get("final_boundary_dissipation"))
+        ctx.detail("final_transfer_dissipation", res.get("final_transfer_dissipation"))
+        ctx.detail("zero_crossings", len(zc))
+
+
+# ==========================================================================
 # two_disks
 
 DISK_RHO = 1000.0
@@ -244,10 +339,14 @@ def two_disks_metrics(run):
     mass = column(s, "mass")
     p = np.hypot(column(s, "momentum_x"), column(s, "momentum_y"))
     ok = np.isfinite(E)
+    # a non-finite energy row (a run gone wrong) is no gain: NaN fails
+    gain = float(np.max((E - E[0]) / E[0])) if ok.all() else float("nan")
     E = E[ok]
     loss = (E[0] - E[-1]) / E[0]
     mom = float(np.nanmax(p / (mass * DISK_V0 * math.sqrt(2))))
     return {"energy_loss": float(loss), "momentum_error": mom,
+            "energy_gain": gain,
+            "energy_dip": float(np.max((E[0] - E) / E[0])),
             "E0_seeded": float(E[0]), "E_end": float(E[-1]),
             "E0_from_mass": float(0.5 * mass[0] * 2 * DISK_V0 ** 2),
             "mass_loss": float((mass[0] - mass[-1]) / mass[0]),
@@ -273,12 +372,24 @@ def two_disks_sweep_error(ctx, label, prm):
 def two_disks(ctx):
     ctx.resolution = "20x20 cells (h=0.05), ppc 2, t=4"
     ctx.expect("energy_loss", lt(0.05), 0.0)
+    # energy_loss alone passes any gain. energy_gain: the largest excess of
+    # E = kinetic + elastic over E0 at any series row (every ~0.02 s).
+    # Measured (2026-12-24, MUSL, GIMP): +0.22 % at 20x20 (t = 1.42 s, as
+    # the disks' supports first share nodes), +0.20 % at 40x40, +1.8 % at
+    # 10x10 (USL at 20x20: +0.10 %). An elastic collision cannot gain
+    # energy; 0.5 %, a little over twice the measured excess, leaves room
+    # for round-off and small changes of the scheme, not for a growth.
+    ctx.expect("energy_gain", lt(0.005), 0.0)
     ctx.expect("momentum_error", lt(1e-10), 0.0)
     with ctx.section("run"):
         r = ctx.run("two_disks.prm", None, {}, primary=True)
         m = two_disks_metrics(r)
         ctx.measure("energy_loss", m["energy_loss"])
+        ctx.measure("energy_gain", m["energy_gain"])
         ctx.measure("momentum_error", m["momentum_error"])
+        # E dips by about 8 % while the disks are in contact (t ~ 2 s) and
+        # comes back: reported
+        ctx.measure("energy_dip", m["energy_dip"], REPORT)
         ctx.measure("E0_analytic", DISK_E0, REPORT, DISK_E0)
         ctx.measure("E0_seeded", m["E0_seeded"], REPORT, DISK_E0)
         ctx.measure("E_end", m["E_end"], REPORT)
@@ -323,6 +434,43 @@ def rotation_spurious(run):
     return float(np.max(np.sqrt(J2))) / ROT_G
 
 
+def point_angles(table, what):
+    """The mass-weighted circular mean of the angle [rad, in (-pi, pi]]
+    that turns each point's initial position (x0, y0) into its position
+    (x, y), both about the body's centre of mass at the time, and the
+    largest deviation of a point's angle from it (0 for a rigid turn)."""
+    m = column(table, "mass", what)
+    x0, y0 = column(table, "x0", what), column(table, "y0", what)
+    x, y = column(table, "x", what), column(table, "y", what)
+    ax, ay = x0 - np.sum(m * x0) / np.sum(m), y0 - np.sum(m * y0) / np.sum(m)
+    bx, by = x - np.sum(m * x) / np.sum(m), y - np.sum(m * y) / np.sum(m)
+    a = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
+    mean = float(np.angle(np.sum(m * np.exp(1j * a))))
+    spread = float(np.max(np.abs(np.angle(np.exp(1j * (a - mean))))))
+    return mean, spread
+
+
+def rotation_angle(run):
+    """The angle the disk turned through [rad], from the points' motion:
+    the angle of each snapshot (points_NNNNN.csv, every ROT_SNAPSHOT s)
+    and of points_final.csv, unwrapped (a snapshot turns it by less than
+    pi, so a whole revolution counts as 2 pi, not 0); and the largest
+    spread of the points' angles about it."""
+    files = sorted(glob.glob(os.path.join(run.outdir, "points_[0-9]*.csv")))
+    angles, spread = [0.0], 0.0
+    for f in files + [os.path.join(run.outdir, "points_final.csv")]:
+        t = read_csv_columns(f)
+        a, sp = point_angles(t, os.path.basename(f))
+        angles.append(a)
+        spread = max(spread, sp)
+    if len(files) < 2:
+        raise ValueError("%d snapshots of the rotating disk (need 2)" % len(files))
+    return float(np.unwrap(angles)[-1]), spread
+
+
+ROT_SNAPSHOT = math.pi / 4   # 1/8 revolution at omega = 1
+
+
 def rotation_sweep_resolutions(quick):
     end = math.pi if quick else 2 * math.pi
     return [("%dx%d" % (n, n), 1.0 / n, {"n": n, "end": end})
@@ -349,25 +497,42 @@ def objectivity(ctx):
                       % (end / (2 * math.pi)))
     ctx.expect("stress_drift", lt(1e-6), 0.0)
     ctx.expect("spurious_stress", lt(1e-3), 0.0)
+    # the stress checks mean something only if the block did translate and
+    # the disk did turn: 400 steps of 1e-4 s at 100 m/s is 4.0 m (a rigid
+    # translation, measured 4.0 to all digits), within 1 %
+    distance = 100.0 * 1e-4 * 400
+    ctx.expect("translation_distance",
+               between(0.99 * distance, 1.01 * distance), distance)
+    # rotation_angle: the turn of the disk's points (rotation_angle),
+    # against omega t. The grid transfer loses angular momentum, so the disk
+    # lags: measured (2026-12-24) -1.34 % after half a revolution (3.0995
+    # against pi, quick; its points' angular speed 0.98 at the end) and
+    # -2.0 % after one (6.1547 against 2 pi, full), the points turning as
+    # one (their angles within 2.5e-4 rad of the mean); 5 % holds both and
+    # fails a disk that did not turn or turned a revolution more or less
+    ctx.expect("rotation_angle", between(0.95 * ROT_OMEGA * end, 1.05 * ROT_OMEGA * end),
+               ROT_OMEGA * end)
     with ctx.section("translation"):
         r = ctx.run("objectivity_translation.prm", "translation", {},
                     primary=True)
         drift, n = translation_drift(r)
         ctx.measure("stress_drift", drift)
         ctx.detail("translation_points_final", n)
-        s = r.series()
-        if s is not None and "block_disp_x" in s:
-            ctx.measure("translation_distance",
-                        float(s["block_disp_x"][-1]), REPORT,
-                        100.0 * 1e-4 * 400)
+        ctx.measure("translation_distance",
+                    float(column(r.series(), "block_disp_x")[-1]))
     with ctx.section("rotation"):
         r = ctx.run("objectivity_rotation.prm", "rotation",
-                    {"Time/End time": g(end)})
+                    {"Time/End time": g(end),
+                     "Output/Snapshot interval": g(ROT_SNAPSHOT),
+                     "Output/Snapshot CSV": "true"})
         ctx.measure("spurious_stress", rotation_spurious(r))
+        angle, spread = rotation_angle(r)
+        ctx.measure("rotation_angle", angle)
+        ctx.detail("rotation_angle_spread", spread)
         t = r.time
         if t is None:
             t = float(column(r.series(), "time")[-1])
-        ctx.measure("rotation_angle", ROT_OMEGA * float(t), REPORT, end)
+        ctx.detail("omega_t", ROT_OMEGA * float(t))
 
 
 # ==========================================================================

@@ -165,7 +165,7 @@ def block_run(ctx, h):
     t = s["time"]
     stopped = [i for i in range(len(v)) if abs(v[i]) < 0.01]
     stop = float(t[stopped[0]]) if stopped else float("nan")
-    return result(r, "runout"), stop
+    return result(r, "runout"), stop, r
 
 
 def block_sweep_resolutions(quick):
@@ -173,8 +173,8 @@ def block_sweep_resolutions(quick):
 
 
 def block_sweep_error(ctx, label, prm):
-    runout, _ = block_run(ctx, prm["h"])
-    return abs(runout - BLOCK_RUNOUT) / BLOCK_RUNOUT, ctx.primary
+    runout, _, r = block_run(ctx, prm["h"])
+    return abs(runout - BLOCK_RUNOUT) / BLOCK_RUNOUT, r
 
 
 @case("block_runout", "stiff block sliding on a maximum-shear interface (run-out 4.00 m)",
@@ -183,7 +183,7 @@ def block_runout(ctx):
     ctx.resolution = "h = 0.04, 0.02" + ("" if ctx.quick else ", 0.01") + " m"
     for h, tol in ((0.04, None), (0.02, 0.02)) + (() if ctx.quick else ((0.01, 0.01),)):
         with ctx.section("h%g" % h):
-            runout, stop = block_run(ctx, h)
+            runout, stop, _ = block_run(ctx, h)
             key = "runout" if abs(h - 0.02) < 1e-12 else "runout_h%g" % h
             target = REPORT if tol is None else between(BLOCK_RUNOUT * (1 - tol),
                                                         BLOCK_RUNOUT * (1 + tol))

@@ -3,7 +3,6 @@ trapezoidal soft-clay block on a rigid seabed, with a maximum-shear
 interface and no separation. Full variants at h = 0.1 m; quick (CI)
 variants at h = 0.2 m, where the run-out is within a few per cent."""
 
-import json
 import math
 import os
 
@@ -11,7 +10,7 @@ import numpy as np
 
 from cases import case, g
 from cases_penetration import result
-from vlib import REPORT, RESULTS_DIR, between, ge
+from vlib import REPORT, RESULTS_DIR, ROOT, _parameter_entries, between, ge, lt
 
 RUNOUT_FE = 22.53        # m (FE, VERIFICATION.md C)
 FRONT_V_FE = 4.2         # m/s, at ~3.2 s
@@ -80,17 +79,43 @@ def snapshots(interval):
             "Output/Write final points": "true"}
 
 
-def rotated_runout_on_record(ctx, h):
-    path = os.path.join(RESULTS_DIR, "runout_rotated%s.json" % ("_quick" if ctx.quick else ""))
+def end_time(run):
+    """The Time/End time a run ran with (its parameters.prm), NaN when
+    unknown: a stop_time checked against it then fails."""
     try:
-        with open(path) as f:
-            rec = json.load(f)
-    except (OSError, ValueError):
+        with open(os.path.join(run.outdir, "parameters.prm")) as f:
+            return float(_parameter_entries(f.read())["Time/End time"])
+    except (OSError, KeyError, ValueError):
+        return float("nan")
+
+
+def measure_stop(ctx, r, key, reference=None):
+    """key: the run's stop_time (summary.json: null, NaN here, unless every
+    point, or front toe, stayed slower than Time/Stop speed for Stop
+    duration), checked below the End time it ran with: a run cut off at its
+    End time has no final run-out."""
+    end = end_time(r)
+    ctx.measure(key, result(r, "stop_time"), lt(end), reference)
+    ctx.detail(key + "_end_time", end)
+
+
+def rotated_runout_on_record(ctx, h, physical):
+    """The run-out of runout_rotated's own run at h (its output folder)
+    when that run is the one this binary would make now: the same command
+    (binary, overrides) and parameters, completed since the binary and the
+    prm last changed, and of the build that made the physical run
+    (summary.json's "build"); else None (the case then runs it itself).
+    The result file is not used: its resolution string names no build."""
+    outdir = os.path.join(os.path.dirname(ctx.outroot), "runout_rotated", "h%g" % h)
+    o = rotated_grid(h)
+    o.update(snapshots(2.0))
+    summary = ctx.solver.completed_run("runout_rotated.prm", outdir, o)
+    if summary is None or summary.get("build") != physical.summary.get("build") or \
+            "runout" not in summary.get("results", {}):
         return None
-    if rec.get("resolution") != "h = %g m" % h or "runout" not in rec.get("measured", {}):
-        return None
-    ctx.detail("runout_rotated_from", os.path.basename(path))
-    return float(rec["measured"]["runout"])
+    ctx.detail("runout_rotated_from", os.path.relpath(outdir, ROOT))
+    ctx.detail("runout_rotated_build", summary.get("build"))
+    return float(summary["results"]["runout"])
 
 
 def run_slide(ctx, prm, grid):
@@ -106,13 +131,20 @@ def run_slide(ctx, prm, grid):
 def measure_against_fe(ctx, r):
     """runout and front_velocity_peak against the FE of VERIFICATION.md C
     (3 % and 7 %; quick, at h = 0.2 m, 5 % and 15 %), and the stop time."""
+    # quick velocity band: measured 3.679 m/s (runout_rotated, -12.4 % from
+    # FE 4.2) and 3.851 (runout_physical, -8.3 %) at h = 0.2 m (2026-12-24).
+    # The gap is not the resolution's: the full h = 0.1 m run gives 3.65
+    # (-13 %) and fails its 7 %, the peak being insensitive to h, CFL and
+    # PIC share (theory 9.5, "Front velocity"; the ref MPM's 3.8 is
+    # -9.5 %). 15 % holds the quick values (2.6 % to spare) so that the CI
+    # catches a change of the front's speed, not this open gap.
     tol_run, tol_v = (0.05, 0.15) if ctx.quick else (0.03, 0.07)
     runout = result(r, "runout")
     ctx.measure("runout", runout,
                 between(RUNOUT_FE * (1 - tol_run), RUNOUT_FE * (1 + tol_run)), RUNOUT_FE)
     ctx.measure("front_velocity_peak", result(r, "front_velocity_peak"),
                 between(FRONT_V_FE * (1 - tol_v), FRONT_V_FE * (1 + tol_v)), FRONT_V_FE)
-    ctx.measure("stop_time", result(r, "stop_time"), REPORT)
+    measure_stop(ctx, r, "stop_time")
     return runout
 
 
@@ -134,13 +166,15 @@ def runout_rotated(ctx):
 def runout_physical(ctx):
     h, r = run_slide(ctx, "runout_physical.prm", physical_grid)
     runout = measure_against_fe(ctx, r)
-    # the same slide by rotated gravity at the same resolution: from the
-    # runout_rotated result file when it holds that run, else run it here
-    rot = rotated_runout_on_record(ctx, h)
+    # the same slide by rotated gravity at the same resolution: runout_rotated's
+    # own run when its output folder holds this binary's run of that command
+    # (CI runs runout_rotated first), else run it here (45 s quick)
+    rot = rotated_runout_on_record(ctx, h, r)
     if rot is None:
         with ctx.section("rotated"):
             rr = ctx.run("runout_rotated.prm", "rotated_h%g" % h, rotated_grid(h))
             rot = result(rr, "runout")
+            measure_stop(ctx, rr, "stop_time_rotated")
     ctx.measure("runout_rotated", rot, REPORT)
     ctx.measure("difference_to_rotated", abs(runout - rot) / rot, between(0, 0.02))
     pictures(ctx, r, "runout_physical", (0.996195, -0.087156), h, {"runout": RUNOUT_FE})
@@ -164,7 +198,7 @@ def runout_softening(ctx):
     ctx.measure("runout", result(r, "runout"),
                 REPORT if ctx.quick else
                 between(RUNOUT_SOFTENING * 0.9, RUNOUT_SOFTENING * 1.1), RUNOUT_SOFTENING)
-    ctx.measure("stop_time", result(r, "stop_time"), REPORT, 16.0)
+    measure_stop(ctx, r, "stop_time", 16.0)
     ctx.measure("front_velocity_peak", result(r, "front_velocity_peak"), REPORT)
     ctx.measure("energy_balance_error",
                 abs(float(r.summary["results"]["final_energy_balance_error"])),
@@ -180,7 +214,7 @@ def runout_softening(ctx):
         r0 = ctx.run("runout_softening.prm", "h%g_v0" % h, o)
         ctx.measure("runout_no_initial_velocity", result(r0, "runout"), REPORT,
                     RUNOUT_SOFTENING)
-        ctx.measure("stop_time_no_initial_velocity", result(r0, "stop_time"), REPORT, 16.0)
+        measure_stop(ctx, r0, "stop_time_no_initial_velocity", 16.0)
     pictures(ctx, r, "runout_softening", (1, 0), h,
              {"runout": RUNOUT_SOFTENING, "source": "ref MPM"},
              field=("s_u/s_u0", lambda p: p["su"] / 5000.0),
@@ -237,11 +271,22 @@ def runout_centrifuge(ctx):
             k = int(np.argmax(p["x"]))
             toe = (float(p["x"][k]), float(p["y"][k]))
             key = "runout_H%g_A%g_su%g" % (H, A, su)
-            ctx.measure(key, toe[0] - CENTRIFUGE_MID[0], ge(0))
+            # no reference (held by the reviewers): the run-out is reported
+            # (it starts at 10.8 m, the toe's distance from the base's
+            # mid-point, so a check >= 0 could not fail)
+            ctx.measure(key, toe[0] - CENTRIFUGE_MID[0], REPORT)
             ctx.measure(key + "_along_path",
                         11.0 + max(0.0, toe[0]) if toe[0] >= 0 else
                         11.0 + toe[0] / math.cos(math.radians(10)), REPORT)
-            ctx.measure("stop_time_" + tag, result(r, "stop_time"), ge(0))
+            # the front toe starts at the slope-base junction (x = 0; the
+            # frontmost point within a cell behind it): it must have left
+            # the slope and run out on the base, by more than a cell (a
+            # block that stuck keeps its toe within a cell of the junction;
+            # measured 36-65 m at h = 0.05 m and 37.5 m quick)
+            x0 = float(np.max(p["x0"]))
+            ctx.measure("front_travel_" + tag, toe[0] - x0, ge(h))
+            ctx.detail("front_toe_" + tag, {"x0": x0, "x": toe[0], "y": toe[1]})
+            measure_stop(ctx, r, "stop_time_" + tag)
             ctx.measure("wall_seconds_" + tag, r.wall_seconds, REPORT)
 
 

@@ -114,7 +114,14 @@ def tbar_rate(ctx):
             ctx.measure("N_mu" + k, N[k], fe_target(ctx, RATE_FE[k], 0.03, k == "0"),
                         RATE_FE[k])
     # N.get: a failed (or dry) run leaves its key out; the case goes on
-    # with its other parts
+    # with its other parts.
+    # Quick rate gain: measured 2.051 at D/10 (results/tbar_rate_quick.json,
+    # 2026-12-17), 6 % above the FE table's 1.934 (the full D/40: 2.091;
+    # tbar_rate_fe 2.16: the excess is the rate definition's, theory 5.3,
+    # not the mesh's). [1.5, 2.3], -22 % / +19 % about 1.934, only asks that
+    # the rate effect is there (a rate-free law gives 1.0) and of about the
+    # right size (mu = 0.2 over the ~5 decades of strain rate at the bar
+    # roughly doubles N): wider than the resolution warrants
     ctx.measure("rate_gain_mu020", N.get("020", NAN) / N.get("0", NAN),
                 between(1.5, 2.3) if ctx.quick else REPORT,
                 RATE_FE["020"] / RATE_FE["0"])
@@ -421,7 +428,12 @@ def tbar_rate_fe(ctx):
                         between(RATE_FE[k] * (1 - tol), RATE_FE[k] * (1 + tol)) if tol else REPORT,
                         RATE_FE[k])
     # N.get: a failed (or dry) run leaves its key out; the case goes on
-    # with its other parts
+    # with its other parts.
+    # Quick rate gain: measured 2.161 at D/10 (results/tbar_rate_fe_quick.json,
+    # 2026-12-17), 12 % above the table's 1.934, as the full D/20 (2.157):
+    # the rate definition's excess (theory 5.3), not the mesh's. [1.5, 2.3]
+    # (-22 % / +19 %) holds it with 6 % to spare and only asks that the rate
+    # effect is there (1.0 without it) and of about the right size
     ctx.measure("rate_gain_mu020", N.get("020", NAN) / N.get("0", NAN),
                 between(1.5, 2.3) if ctx.quick else REPORT, RATE_FE["020"] / RATE_FE["0"])
 
@@ -452,8 +464,10 @@ def softening_fe_sweep_overrides(n):
                   "N_xi10_error"))
 def tbar_softening_fe(ctx):
     # full: D/20 to w/D = 3, N over [2, 3] as the MPM case; quick: D/10 to
-    # w/D = 1, N over [0.8, 1.0], xi95 = 10 only (the intact bar is
-    # tbar_rate_fe's mu = 0)
+    # w/D = 1, N over [0.8, 1.0], xi95 = inf and 10: the intact run is the
+    # ratio's denominator (the softened N over a constant 9.95 would mix
+    # the D/10 elements' error into the softening's); it costs 34 s on a
+    # free core, 66 s beside a build, the xi95 = 10 run 125-150 s
     # Increments: the softened N rises as they shrink (xi95 = 25 at D/20:
     # 7.863, 7.944, 8.010 with 10, 20, 40 per element size of penetration;
     # theory 9.8), so the full case takes 40 (0.025 elements each); the
@@ -461,7 +475,7 @@ def tbar_softening_fe(ctx):
     n, w_end, window = (10, 1.0, (0.8, 1.0)) if ctx.quick else (20, SOFT_FE_END, SOFT_FE_WINDOW)
     per_element = 20 if ctx.quick else SOFT_FE_PER_ELEMENT
     ctx.resolution = fe_strength_resolution(n, window, per_element)
-    keys = ("10",) if ctx.quick else tuple(SOFT_FE)
+    keys = ("inf", "10") if ctx.quick else tuple(SOFT_FE)
     N = {}
     for k in keys:
         with ctx.section("xi" + k):
@@ -469,10 +483,24 @@ def tbar_softening_fe(ctx):
                                    {"Materials/clay/Softening ductility xi95": k},
                                    w_end, window, primary=(k == keys[0]),
                                    per_element=per_element)
-            ctx.measure(softening_key(k), N[k],
-                        REPORT if ctx.quick else between(SOFT_FE[k] * 0.97, SOFT_FE[k] * 1.03),
-                        SOFT_FE[k])
-    # softening lowers the resistance towards (not below) remoulded flow
-    intact = N.get("inf", SOFT_FE["inf"])
-    ctx.measure("softening_ratio_xi10", N.get("10", NAN) / intact,
-                between(0.2, 0.95) if ctx.quick else REPORT, SOFT_FE["10"] / SOFT_FE["inf"])
+            if not ctx.quick:
+                target = between(SOFT_FE[k] * 0.97, SOFT_FE[k] * 1.03)
+            elif k == "inf":
+                # quick: D/10 elements are 1.9 % low on the intact bar
+                # (9.758, 2026-12-24), as on tbar_rate_fe's rate-free one
+                # (3.5 %): its 5 %
+                target = between(SOFT_FE[k] * 0.95, SOFT_FE[k] * 1.05)
+            else:
+                target = REPORT
+            ctx.measure(softening_key(k), N[k], target, SOFT_FE[k])
+    # softening lowers the resistance towards (not below) remoulded flow:
+    # the softened over the intact N of the same mesh against the FE
+    # table's 6.37 / 9.95 = 0.640. Quick (D/10, w/D <= 1): 6.08 / 9.758 =
+    # 0.623, 2.7 % below it (the full D/20 runs, 2026-12-16: 0.6015, 6 %
+    # below, N_xi10 6.5 % low); 5 % holds the quick value with a margin of
+    # over 2 % and fails a bar that does not soften (1.0) or one that
+    # reached the remoulded strength (delta_rem = 0.2, ratio about 0.2).
+    ctx.measure("softening_ratio_xi10", N.get("10", NAN) / N.get("inf", NAN),
+                between(0.95 * SOFT_FE["10"] / SOFT_FE["inf"],
+                        1.05 * SOFT_FE["10"] / SOFT_FE["inf"]) if ctx.quick else REPORT,
+                SOFT_FE["10"] / SOFT_FE["inf"])

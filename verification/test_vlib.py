@@ -7,7 +7,9 @@ lowered guard or any other changed entry does not; a newer build runs it
 again unless --any-build, and summary.json names the build. A completed
 run kept in verification/archive (--archive) is restored into an empty
 output folder with --resume --any-build only, and only for the same
-command and parameters.
+command and parameters. Solver.completed_run takes another case's run
+only when this binary made it with the same command, and a sweep row
+passes only with completed runs and a finite error.
 
 usage: verification/test_vlib.py GEOMPM_BINARY   (ctest: vlib_resume)"""
 
@@ -122,6 +124,41 @@ def main():
         out2 = os.path.join(vlib.OUTPUT_DIR, "case", "run")
         over = [tuple(e.split("=", 1)) for e in coarse[1::2]]
         first = vlib.Solver(binary=binary, archive=True).run(prm2, out2, over)
+        # completed_run (another case's run taken as it stands, e.g.
+        # runout_physical's use of runout_rotated's): the same command and
+        # a run newer than the binary, never an earlier build's
+        check("completed_run: this binary's run of the command",
+              vlib.Solver(binary=binary).completed_run(prm2, out2, over) is not None, True)
+        check("completed_run: another override: none",
+              vlib.Solver(binary=binary).completed_run(
+                  prm2, out2, over + [("Materials/clay/Rate parameter mu", "0.1")]) is None,
+              True)
+        copy = os.path.join(tmp, "geompm_copy")
+        shutil.copy(binary, copy)
+        out3 = os.path.join(tmp, "copy_run")
+        vlib.Solver(binary=copy).run(prm2, out3, over)
+        check("completed_run: another binary's command: none",
+              vlib.Solver(binary=binary).completed_run(prm2, out3, over) is None, True)
+        os.utime(copy, (time.time() + 30, time.time() + 30))
+        check("completed_run: the binary rebuilt since: none, even with --any-build",
+              vlib.Solver(binary=copy, resume=True, any_build=True).completed_run(
+                  prm2, out3, over) is None, True)
+        os.remove(copy)
+        # a sweep row passes only with completed runs and a finite error
+        import importlib.machinery
+        import importlib.util
+        loader = importlib.machinery.SourceFileLoader("verification_run",
+                                                      os.path.join(vlib.HERE, "run"))
+        run_tool = importlib.util.module_from_spec(
+            importlib.util.spec_from_loader(loader.name, loader))
+        loader.exec_module(run_tool)
+        for err, status, expected in ((0.01, "completed", True), (0.0, "completed", True),
+                                      (float("nan"), "completed", False),
+                                      (float("inf"), "completed", False),
+                                      (None, "completed", False), (0.01, "failed", False),
+                                      (0.01, None, False)):
+            check("sweep row, error %s, %s: %s" % (err, status, "pass" if expected else "fail"),
+                  run_tool.row_usable({"error": err, "status": status}), expected)
         arch = os.path.join(vlib.ARCHIVE_DIR, "case", "run")
         check("--archive: the run's small files are kept",
               sorted(os.listdir(arch)), sorted(vlib.ARCHIVED_FILES))

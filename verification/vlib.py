@@ -322,14 +322,10 @@ class Solver:
         interval) with this binary and parameter file: go on from it."""
         return self._current(outdir, "checkpoint.bin", command_line, prm_path)
 
-    def run(self, prm, outdir, overrides=None, label=None):
-        """Run prm/<prm> into outdir (emptied first) with -s overrides.
-
-        overrides: dict or list of (entry path, value). Never raises for a
-        failed run: returns a RunResult whose .ok is False and .message says
-        why."""
+    def _command(self, prm, outdir, overrides):
+        """(parameter file path, command list, command line) of a run of
+        prm/<prm> into outdir with -s overrides."""
         prm_path = prm if os.path.isabs(prm) else os.path.join(PRM_DIR, prm)
-        res = RunResult(label or os.path.basename(outdir), outdir)
         items = overrides.items() if isinstance(overrides, dict) else \
             (overrides or [])
         cmd = [self.binary, prm_path, "-o", outdir]
@@ -338,8 +334,29 @@ class Solver:
         # GEOMPM_THREADS=N: every run on N threads (two suites side by side)
         if os.environ.get("GEOMPM_THREADS"):
             cmd += ["-s", "MPM/Threads=%d" % int(os.environ["GEOMPM_THREADS"])]
+        return prm_path, cmd, " ".join(_quote(c) for c in cmd)
+
+    def completed_run(self, prm, outdir, overrides=None):
+        """The summary of a completed run in outdir of the command that
+        run(prm, outdir, overrides) gives, made since this binary and the
+        parameter file last changed (or with the entries the file gives
+        now), as --resume takes it but never from an earlier build (even
+        with any_build); None otherwise. Runs nothing: another case's run
+        (e.g. runout_physical's use of runout_rotated's) is taken only
+        when it is the run this binary would make."""
+        prm_path, cmd, command_line = self._command(prm, outdir, overrides)
+        strict = Solver(self.binary)
+        return strict._reusable(outdir, command_line, prm_path)
+
+    def run(self, prm, outdir, overrides=None, label=None):
+        """Run prm/<prm> into outdir (emptied first) with -s overrides.
+
+        overrides: dict or list of (entry path, value). Never raises for a
+        failed run: returns a RunResult whose .ok is False and .message says
+        why."""
+        prm_path, cmd, command_line = self._command(prm, outdir, overrides)
+        res = RunResult(label or os.path.basename(outdir), outdir)
         res.command = cmd
-        command_line = " ".join(_quote(c) for c in cmd)
         if self.resume:
             summary = self._reusable(outdir, command_line, prm_path)
             if summary is None and self.any_build and not self.dry_run:
