@@ -259,10 +259,16 @@ def softening_case(ctx, n):
             N[k] = steady_n(r)
             ctx.measure(softening_key(k), N[k], fe_target(ctx, SOFT_FE[k], SOFT_TOLERANCE, k == "inf"),
                         SOFT_FE[k])
-    # softening must lower the resistance towards (not below) remoulded flow
+    # softening must lower the resistance as the FE's does: quick (D/10, to
+    # w/D = 2), N_xi10 / N_xinf = 0.651 (2026-12-18), +1.7 % on the FE's
+    # 6.37 / 9.95 = 0.640 (D/20 0.657, D/40 0.632, D/80 0.599: the mesh
+    # dependence of theory 9.4). 5 % holds D/10-D/40 and fails a law whose
+    # xi or xi95 is off by sqrt(3) (xi95 = 17: ratio ~0.71) or a soil that
+    # does not soften (1) or is remoulded outright (~0.2)
+    ratio_fe = SOFT_FE["10"] / SOFT_FE["inf"]
     ctx.measure("softening_ratio_xi10", N.get("10", NAN) / N.get("inf", NAN),
-                between(0.2, 0.95) if ctx.quick else REPORT,
-                SOFT_FE["10"] / SOFT_FE["inf"])
+                between(0.95 * ratio_fe, 1.05 * ratio_fe) if ctx.quick else REPORT,
+                ratio_fe)
     softening_pictures(ctx, runs, n, (1.5, 2.0) if ctx.quick else (2.0, 3.0))
 
 
