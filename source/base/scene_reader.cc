@@ -200,13 +200,16 @@ namespace geompm
                         "(status unstable).");
       prm.declare_entry("Coarse element size", "0", Patterns::Double(0),
                         "Solver = FE with a circle, wedge or polygon structure: the largest "
-                        "element size, far from the structure (0 = Grid/Cell size).");
+                        "element size, far from the structure (0 = Grid/Cell size); in the "
+                        "dynamic run-out mode the uniform element size.");
       prm.declare_entry("Remesh interval", "10", Patterns::Integer(0),
                         "Solver = FE (RITSS): re-mesh the deformed soil every this many "
-                        "increments (0 = only on element quality).");
+                        "increments (0 = only on element quality). The dynamic run-out mode "
+                        "re-meshes on element quality only, and not at all when this is 0.");
       prm.declare_entry("Minimum quality", "0.3", Patterns::Double(0, 1),
                         "Solver = FE (RITSS): re-mesh when an element's quality 4 sqrt(3) "
-                        "A / sum l^2 falls below this.");
+                        "A / sum l^2 falls below this (also in the dynamic run-out mode; "
+                        "with Remesh interval = 0 that mode stops there).");
       prm.declare_entry("State mapping", "nodal", Patterns::Selection("cell|nodal"),
                         "Solver = FE (RITSS): at a re-mesh a new Gauss point takes the "
                         "linear field through the 3 Gauss points of the old cell around it "
@@ -236,6 +239,14 @@ namespace geompm
       prm.declare_entry("Contact penalty", "10", Patterns::Double(0),
                         "Solver = FE (RITSS): normal and tangential contact penalty per "
                         "unit length, as a multiple of G / Fine element size.");
+      prm.declare_entry("Dynamic time step", "0.01", Patterns::Double(0),
+                        "Solver = FE, run-out scene (a soil body under gravity on a rigid "
+                        "seabed with Contact normal = 0, 1): the fixed time step of the "
+                        "implicit Newmark (average acceleration) dynamic mode [s].");
+      prm.declare_entry("Slip regularisation velocity", "0.01", Patterns::Double(0),
+                        "Solver = FE, run-out scene: the interface shear on the seabed is "
+                        "tau_max tanh(v_slip / v_reg) with this v_reg [m/s] (a node under "
+                        "a shear below tau_max creeps at v_reg atanh(tau / tau_max)).");
       prm.leave_subsection();
 
       prm.enter_subsection("Loads");
@@ -708,6 +719,12 @@ namespace geompm
       scene.fe.tensor_rate      = prm.get("Rate measure") == "tensor";
       scene.fe.linear_solver    = prm.get("Linear solver");
       scene.fe.krylov_tolerance = prm.get_double("Krylov tolerance");
+      scene.fe.dynamic_time_step   = prm.get_double("Dynamic time step");
+      scene.fe.slip_regularisation = prm.get_double("Slip regularisation velocity");
+      if (!(scene.fe.dynamic_time_step > 0))
+        ctx.fail("FE/Dynamic time step", "expected a positive time step");
+      if (!(scene.fe.slip_regularisation > 0))
+        ctx.fail("FE/Slip regularisation velocity", "expected a positive velocity");
       if (!(scene.fe.contact_penalty > 0))
         ctx.fail("FE/Contact penalty", "expected a positive multiple of G / Fine element size");
       prm.leave_subsection();

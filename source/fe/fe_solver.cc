@@ -1,4 +1,5 @@
 #include <geompm/base/scene_reader.h>
+#include <geompm/fe/dynamic_runout.h>
 #include <geompm/fe/fe_solver.h>
 #include <geompm/fe/increment_loop.h>
 #include <geompm/fe/linear_solver.h>
@@ -262,6 +263,10 @@ namespace geompm
 
   int FeSolver::run()
   {
+    // a soil body under gravity on a rigid seabed (Contact normal 0, 1) and
+    // no driven structure: the dynamic run-out mode (Newmark)
+    if (is_dynamic_runout_scene(impl_->scene))
+      return DynamicRunoutSolver(impl_->scene).run();
     // a rigid rectangle on the soil's top face: the footing solver on its
     // tensor mesh; any other structure: RITSS with contact
     for (const auto &b : impl_->scene.bodies)

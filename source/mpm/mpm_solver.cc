@@ -449,7 +449,7 @@ namespace geompm
               continue;
             if (slot == 1)
               {
-                const double jx = n[0] * (v0 - n[1]), jy = n[0] * (0. - n[2]);
+                const double jx = n[0] * (v0 - n[1]); // the feed's impulse along x
                 // the nodal (inertial) mass, as Geo-contact's and the walls'
                 // terms. The node ends at v** = (v0, 0): the feed's impulse
                 // does the work j_x v0, and the node loses, beyond what the

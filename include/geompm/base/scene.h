@@ -235,6 +235,11 @@ namespace geompm
     /// (Trilinos ML preconditioned GMRES, for large systems)
     std::string linear_solver = "UMFPACK";
     double      krylov_tolerance = 1e-10; ///< AMG: GMRES residual / |rhs|
+    /// dynamic run-out mode (Newmark): the fixed time step [s] and the
+    /// slip velocity of the regularised interface tau = tau_max
+    /// tanh(v_slip / v_reg) [m/s]
+    double      dynamic_time_step   = 0.01;
+    double      slip_regularisation = 0.01;
   };
 
   struct GeostaticSpec
