@@ -7,6 +7,7 @@
 #include <geompm/fe/increment_loop.h>
 #include <geompm/fe/linear_solver.h>
 #include <geompm/fe/mesher.h>
+#include <geompm/fe/planar_triangulation.h>
 #include <geompm/fe/return_mapping.h>
 #include <geompm/io/output.h>
 #include <geompm/io/results.h>
@@ -187,23 +188,8 @@ namespace geompm
     /// @p rho and the gravity load.
     void install_mesh(const PlanarMesh &m, const double rho)
     {
-      std::vector<Point<2>>    vertices;
-      std::vector<CellData<2>> cells(m.triangles.size());
-      SubCellData              sub;
-      for (const auto &p : m.points)
-        vertices.emplace_back(p[0], p[1]);
-      for (std::size_t c = 0; c < m.triangles.size(); ++c)
-        cells[c].vertices = {m.triangles[c][0], m.triangles[c][1], m.triangles[c][2]};
-      for (std::size_t e = 0; e < m.boundary_edges.size(); ++e)
-        {
-          CellData<1> line;
-          line.vertices    = {m.boundary_edges[e][0], m.boundary_edges[e][1]};
-          line.boundary_id = types::boundary_id(m.boundary_ids[e]);
-          sub.boundary_lines.push_back(line);
-        }
       dof.clear();
-      tria.clear();
-      tria.create_triangulation(vertices, cells, sub);
+      make_triangulation(m, tria);
       dof.distribute_dofs(fe);
       const auto n = dof.n_dofs();
       component.assign(n, 0);
@@ -751,18 +737,12 @@ namespace geompm
 
   int DynamicRunoutSolver::run()
   {
-    namespace fs  = std::filesystem;
     using clock   = std::chrono::steady_clock;
     const auto t0 = clock::now();
     auto &     I  = *impl_;
     auto &     R  = I.result;
     const auto &scene = I.scene;
-    const std::string dir = scene.output.directory;
-    fs::create_directories(dir);
-    {
-      std::ofstream prm(dir + "/parameters.prm");
-      prm << scene.used_parameters;
-    }
+    const std::string dir = open_run_directory(scene.output.directory, scene.used_parameters);
     I.check_scene();
     I.make_mesh();
     I.update_base();

@@ -273,17 +273,11 @@ namespace geompm
       if (b.rigid && b.shape != "rectangle")
         return RitssSolver(impl_->scene).run();
 
-    namespace fs  = std::filesystem;
     using clock   = std::chrono::steady_clock;
     const auto t0 = clock::now();
     auto &     I  = *impl_;
     const auto &scene = I.scene;
-    const std::string dir = scene.output.directory;
-    fs::create_directories(dir);
-    {
-      std::ofstream prm(dir + "/parameters.prm");
-      prm << scene.used_parameters;
-    }
+    const std::string dir = open_run_directory(scene.output.directory, scene.used_parameters);
     I.check_scene();
     I.make_mesh_and_dofs();
     const auto & F = scene.bodies[I.footing];

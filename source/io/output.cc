@@ -11,6 +11,8 @@
 #include <vtkXMLUnstructuredGridWriter.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -18,6 +20,13 @@
 
 namespace geompm
 {
+  std::string open_run_directory(const std::string &dir, const std::string &used_parameters)
+  {
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir + "/parameters.prm") << used_parameters;
+    return dir;
+  }
+
   std::string json_escape(const std::string &s)
   {
     std::string o = "\"";

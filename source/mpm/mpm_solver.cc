@@ -2173,12 +2173,7 @@ namespace geompm
     const auto t0  = clock::now();
     output_        = std::make_unique<Output>();
     auto &o        = *output_;
-    o.dir          = scene_.output.directory;
-    fs::create_directories(o.dir);
-    {
-      std::ofstream prm(o.dir + "/parameters.prm");
-      prm << scene_.used_parameters;
-    }
+    o.dir          = open_run_directory(scene_.output.directory, scene_.used_parameters);
     initialise();
     const std::string checkpoint = o.dir + "/checkpoint.bin";
     const bool        restart    = scene_.output.restart;

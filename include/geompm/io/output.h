@@ -45,6 +45,10 @@ namespace geompm
 
   std::string json_escape(const std::string &s);
 
+  /// Creates a run's output folder @p dir (and its parents) and writes the
+  /// parameters the run uses into dir/parameters.prm; returns @p dir.
+  std::string open_run_directory(const std::string &dir, const std::string &used_parameters);
+
   /// series.csv: a header then one row per call.
   class SeriesWriter
   {
