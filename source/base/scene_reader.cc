@@ -1098,9 +1098,9 @@ namespace geompm
               // Geo-contact takes its normal from the rigid mass gradient;
               // in a body thinner than a cell the two faces' gradients
               // cancel at the nodes inside it and soil falls through (a
-              // plate h/2 thick on a node row let a block through in
-              // 0.4 s). A wedge's apex or a polygon's corner is left to
-              // the user.
+              // block resting on a plate h/2 thick about a node row fell
+              // through it within 1 s; theory 9.2). A wedge's apex or a
+              // polygon's corner is left to the user.
               const double thickness =
                 b.shape == "circle"      ? 2. * b.radius :
                 b.shape == "half-circle" ? b.radius :
