@@ -412,26 +412,14 @@ namespace geompm
               const double scale = material.modulus_follows_strength && !elastic ? s0[s_su0] / law.s_um : 1.;
               const double G = G0 * scale, K = K0 * scale;
               const double su = strength(s0);
-              // Jaumann rotation of the converged stress by the step's spin
-              SymmetricTensor<2, 3> sigma;
-              sigma[0][0]     = s0[s_xx];
-              sigma[1][1]     = s0[s_yy];
-              sigma[2][2]     = s0[s_zz];
-              sigma[0][1]     = s0[s_xy];
-              const double w  = 0.5 * (grad[q][0][1] - grad[q][1][0]);
-              const double rx = 2 * w * s0[s_xy], ry = w * (s0[s_yy] - s0[s_xx]);
-              sigma[0][0] += rx;
-              sigma[1][1] -= rx;
-              sigma[0][1] += ry;
-              SymmetricTensor<2, 2> e2;
-              e2[0][0] = grad[q][0][0];
-              e2[1][1] = grad[q][1][1];
-              e2[0][1] = 0.5 * (grad[q][0][1] + grad[q][1][0]);
-              const SymmetricTensor<2, 3> de = embed(e2);
-              sigma += K * trace(de) * unit_symmetric_tensor<3>() + 2 * G * deviator(de);
-              const double q_trial = deviator(sigma).norm() / std::sqrt(2.);
-              SymmetricTensor<4, 3> D;
-              const bool plastic = von_mises_return(sigma, D, K, G, su);
+              // Jaumann rotation of the converged stress by the step's spin,
+              // elastic trial, radial return (as RITSS)
+              const auto inc = von_mises_increment(grad[q], s0[s_xx], s0[s_yy], s0[s_zz],
+                                                   s0[s_xy], K, G, su);
+              const auto &sigma   = inc.stress;
+              const auto &D       = inc.tangent;
+              const double q_trial = inc.q_trial;
+              const bool   plastic = inc.plastic;
               n_plastic += plastic;
               st[s_xx] = sigma[0][0];
               st[s_yy] = sigma[1][1];

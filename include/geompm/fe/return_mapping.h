@@ -100,4 +100,50 @@ namespace geompm
     tangent = K * IxI + 2 * G * theta_tangent * (I_dev - outer_product(N, N));
     return true;
   }
+
+  /// One Gauss point's stress over an increment on the current
+  /// configuration (the RITSS and dynamic solvers): the converged stress
+  /// (sxx, syy, szz, sxy) rotated by the increment's spin (Jaumann, W_xy =
+  /// (du_x/dy - du_y/dx)/2), plus the elastic trial of the strain
+  /// increment sym(grad du) with K and G, returned to s_u
+  /// (von_mises_return, @p theta_floor). Gives the stress, the tangent,
+  /// the plane-strain increment (e_xx, e_yy, e_xy), sqrt(J2) of the trial
+  /// stress (SPEC 4: dxi = (that - s_u) / G) and whether it was plastic.
+  struct GaussPointIncrement
+  {
+    dealii::SymmetricTensor<2, 3> stress;
+    dealii::SymmetricTensor<4, 3> tangent;
+    dealii::SymmetricTensor<2, 2> strain;
+    double                        q_trial = 0;
+    bool                          plastic = false;
+  };
+
+  inline GaussPointIncrement von_mises_increment(const dealii::Tensor<2, 2> &grad,
+                                                 const double sxx, const double syy,
+                                                 const double szz, const double sxy,
+                                                 const double K, const double G,
+                                                 const double su,
+                                                 const double theta_floor = 0)
+  {
+    using namespace dealii;
+    GaussPointIncrement r;
+    auto &              sigma = r.stress;
+    sigma[0][0]               = sxx;
+    sigma[1][1]               = syy;
+    sigma[2][2]               = szz;
+    sigma[0][1]               = sxy;
+    const double w            = 0.5 * (grad[0][1] - grad[1][0]); // W_xy
+    const double rx = 2 * w * sxy, ry = w * (syy - sxx);
+    sigma[0][0] += rx;
+    sigma[1][1] -= rx;
+    sigma[0][1] += ry;
+    r.strain[0][0]                 = grad[0][0];
+    r.strain[1][1]                 = grad[1][1];
+    r.strain[0][1]                 = 0.5 * (grad[0][1] + grad[1][0]);
+    const SymmetricTensor<2, 3> de = embed(r.strain);
+    sigma += K * trace(de) * unit_symmetric_tensor<3>() + 2 * G * deviator(de);
+    r.q_trial = deviator(sigma).norm() / std::sqrt(2.);
+    r.plastic = von_mises_return(sigma, r.tangent, K, G, su, theta_floor);
+    return r;
+  }
 } // namespace geompm
