@@ -418,15 +418,12 @@ namespace geompm
                                                    s0[s_xy], K, G, su);
               const auto &sigma   = inc.stress;
               const auto &D       = inc.tangent;
-              const double q_trial = inc.q_trial;
-              const bool   plastic = inc.plastic;
-              n_plastic += plastic;
+              n_plastic += inc.plastic;
               st[s_xx] = sigma[0][0];
               st[s_yy] = sigma[1][1];
               st[s_zz] = sigma[2][2];
               st[s_xy] = sigma[0][1];
-              if (plastic)
-                st[s_xi] = s0[s_xi] + (q_trial - su) / G;
+              st[s_xi] = s0[s_xi] + inc.dxi;
               add_gauss_point(fev, q, sigma, D, with_matrix, B, cell_f, cell_matrix);
             }
           // inertia of the Newmark acceleration a = 4/dt^2 (du - dt v) - a_n

@@ -484,15 +484,12 @@ namespace geompm
             const auto &sigma = inc.stress;
             const auto &D     = inc.tangent;
             const auto &e2    = inc.strain;
-            const double q_trial = inc.q_trial;
-            const bool   plastic = inc.plastic;
-            n_plastic += plastic;
+            n_plastic += inc.plastic;
             st[s_xx] = sigma[0][0];
             st[s_yy] = sigma[1][1];
             st[s_zz] = sigma[2][2];
             st[s_xy] = sigma[0][1];
-            if (plastic)
-              st[s_xi] = s0[s_xi] + (q_trial - su) / G; // SPEC 4
+            st[s_xi] = s0[s_xi] + inc.dxi; // SPEC 4
             const double L[4] = {grad[q][0][0], grad[q][0][1], grad[q][1][0], grad[q][1][1]};
             st[s_gamma] = s0[s_gamma] + max_shear_strain_increment(L, 1.);
             st[s_exx]   = s0[s_exx] + e2[0][0];

@@ -108,7 +108,7 @@ namespace geompm
   /// increment sym(grad du) with K and G, returned to s_u
   /// (von_mises_return, @p theta_floor). Gives the stress, the tangent,
   /// the plane-strain increment (e_xx, e_yy, e_xy), sqrt(J2) of the trial
-  /// stress (SPEC 4: dxi = (that - s_u) / G) and whether it was plastic.
+  /// stress, whether it was plastic and SPEC 4's dxi = (that - s_u) / G.
   struct GaussPointIncrement
   {
     dealii::SymmetricTensor<2, 3> stress;
@@ -116,6 +116,7 @@ namespace geompm
     dealii::SymmetricTensor<2, 2> strain;
     double                        q_trial = 0;
     bool                          plastic = false;
+    double                        dxi     = 0; ///< SPEC 4's (q_trial - s_u) / G when plastic
   };
 
   inline GaussPointIncrement von_mises_increment(const dealii::Tensor<2, 2> &grad,
@@ -144,6 +145,8 @@ namespace geompm
     sigma += K * trace(de) * unit_symmetric_tensor<3>() + 2 * G * deviator(de);
     r.q_trial = deviator(sigma).norm() / std::sqrt(2.);
     r.plastic = von_mises_return(sigma, r.tangent, K, G, su, theta_floor);
+    if (r.plastic)
+      r.dxi = (r.q_trial - su) / G;
     return r;
   }
 } // namespace geompm
