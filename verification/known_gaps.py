@@ -47,8 +47,9 @@ GAPS = {
         "point with the same front motion; SPEC 3's power penalty form "
         "reaches 4.0 m/s at h = 0.1 m but runs 24.82 m, 10 % too far. "
         "Our FE (SPEC 5's dynamic mode, Newmark, h = 0.5 m) gives "
-        "3.676 m/s at 2.85 s, with the MPM: the published ~4.2 m/s is "
-        "not what these laws give (theory 9.5)."),
+        "3.676 m/s at 2.85 s, with the MPM (3.671-3.676 m/s with v_reg "
+        "or the time step halved): the published ~4.2 m/s is not what "
+        "these laws give (theory 9.5)."),
     "runout_physical": (
         "Its own targets (run-out within 3 % of the FE and 2 % of "
         "`runout_rotated`) are met; the peak front velocity, checked "
