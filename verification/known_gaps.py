@@ -61,7 +61,7 @@ GAPS = {
         "slide started at rest runs 35.79 m (+9.4 %, inside the band; "
         "`runout_no_initial_velocity`). How the reference applied its "
         "initial velocity is not in the case's description. The run-out "
-        "also grows with h (local softening): 34.43, 39.18, 40.78, 42.22, "
+        "also grows as h falls (local softening): 34.43, 39.18, 40.78, 42.22, "
         "43.92 m at h = 0.5, 0.35, 0.25, 0.2, 0.1 m; our FE (Newmark, "
         "0.5 m elements) runs 35.98 m, +4.5 % on the MPM at the same "
         "size, and 26.85 m started at rest against the MPM's 27.10 m "
