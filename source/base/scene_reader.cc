@@ -357,11 +357,12 @@ namespace geompm
                         "xi95: the plastic shear strain for 95 % of the remoulding; a "
                         "positive number, or inf for no softening.");
       prm.declare_entry("Softening length", "0", Patterns::Double(0),
-                        "l [m]: regularised (nonlocal) softening, MPM only: xi accumulates "
-                        "the Gaussian average, weights exp(-(r/l)^2) over the material's "
-                        "points, of the plastic shear strain increments, so that remoulded "
-                        "bands take a width set by l, not by the cells (at least the cell "
-                        "size; 0 = SPEC 4's local law).");
+                        "l [m]: regularised (nonlocal) softening: xi accumulates the "
+                        "Gaussian average, weights exp(-(r/l)^2) over the material's "
+                        "points (MPM) or Gauss points (FE), of the plastic shear strain "
+                        "increments, so that remoulded bands take a width set by l, not by "
+                        "the cells or elements (at least the cell size, and the FE's Fine "
+                        "element size; 0 = SPEC 4's local law).");
       prm.declare_entry("Nonlocal weight", "1", Patterns::Double(1),
                         "m >= 1 of the over-nonlocal form dxi = (1 - m) dxi_local + m "
                         "dxi_nonlocal (Vermeer & Brinkgreve 1994; 1 = the plain average); "
@@ -907,15 +908,22 @@ namespace geompm
               ctx.fail(where + "Softening length",
                        "a nonlocal softening length needs softening (Remoulded strength "
                        "ratio < 1 and a finite Softening ductility xi95)");
-            if (l.softening_length > 0 && l.softening_length < scene.grid.cell_size)
+            // the kernel must reach past the next cell (MPM) and element
+            // (FE: its size at the structure, FE/Fine element size, or the
+            // cell size where that is 0)
+            const double fe_size =
+              scene.fe.fine_size > 0 ? scene.fe.fine_size : scene.grid.cell_size;
+            if (l.softening_length > 0 && scene.solver != "FE" &&
+                l.softening_length < scene.grid.cell_size)
               ctx.fail(where + "Softening length",
                        "the nonlocal length must be at least the cell size (" +
                          std::to_string(scene.grid.cell_size) +
                          " m): a shorter kernel does not reach the next cell");
-            if (l.softening_length > 0 && scene.solver != "MPM")
+            if (l.softening_length > 0 && scene.solver != "MPM" && l.softening_length < fe_size)
               ctx.fail(where + "Softening length",
-                       "nonlocal softening is implemented in the MPM only; use Solver = MPM "
-                       "or Softening length = 0 (SPEC 4's local law)");
+                       "the nonlocal length must be at least the FE's finest element size (" +
+                         std::to_string(fe_size) +
+                         " m): a shorter kernel does not reach the next element");
             if (l.rate_law != RateLaw::none && !(l.reference_rate > 0))
               ctx.fail(where + "Reference strain rate",
                        "a rate law needs a positive reference strain rate [1/s]");

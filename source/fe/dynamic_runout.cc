@@ -8,6 +8,7 @@
 #include <geompm/fe/linear_solver.h>
 #include <geompm/fe/mesher.h>
 #include <geompm/fe/planar_triangulation.h>
+#include <geompm/fe/nonlocal_softening.h>
 #include <geompm/fe/return_mapping.h>
 #include <geompm/io/output.h>
 #include <geompm/io/results.h>
@@ -965,6 +966,9 @@ namespace geompm
         I.v        = v_new;
         I.a        = a_new;
         I.u += I.du;
+        if (I.law.softening_length > 0) // regularised softening (theory 5.3)
+          nonlocal_softening_update(I.mapping, I.dof, I.quadrature, I.state, I.trial, s_xi,
+                                    I.law.softening_length, I.law.nonlocal_weight);
         I.state = I.trial;
         I.move_vertices();
         t += step_h;

@@ -3,6 +3,7 @@
 #include <geompm/fe/linear_solver.h>
 #include <geompm/fe/mesher.h>
 #include <geompm/fe/planar_triangulation.h>
+#include <geompm/fe/nonlocal_softening.h>
 #include <geompm/fe/return_mapping.h>
 #include <geompm/fe/rigid_surface.h>
 #include <geompm/fe/ritss_solver.h>
@@ -597,6 +598,9 @@ namespace geompm
 
   void RitssSolver::Impl::commit()
   {
+    if (law.softening_length > 0) // regularised softening (theory 5.3)
+      nonlocal_softening_update(mapping, dof, quadrature, state, trial, s_xi,
+                                law.softening_length, law.nonlocal_weight);
     state = trial;
     for (auto &n : contact_nodes)
       n.active = n.active_trial;

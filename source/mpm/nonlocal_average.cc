@@ -16,9 +16,11 @@ namespace geompm
   } // namespace
 
   NonlocalAverage::NonlocalAverage(const double x0, const double y0, const double cell,
-                                   const unsigned nx, const unsigned ny, const double length)
+                                   const unsigned nx, const unsigned ny, const double length,
+                                   const Deposit deposit)
     : x0_(x0)
     , y0_(y0)
+    , deposit_(deposit)
   {
     if (!(cell > 0) || nx == 0 || ny == 0)
       throw std::invalid_argument("NonlocalAverage: empty grid");
@@ -28,8 +30,12 @@ namespace geompm
                                   std::to_string(cell) +
                                   " m): a shorter kernel does not reach the next cell");
     // bins of k x k cells, k = max(1, floor(l / (4 h))): at most l/4 wide,
-    // so the cost per step does not grow as h falls below l/4
-    const unsigned k = std::max(1u, unsigned(std::floor(length / (4. * cell) + 1e-9)));
+    // so the cost per step does not grow as h falls below l/4 (the
+    // bilinear deposit's caller picks its bins: k = 1)
+    const unsigned k =
+      deposit == Deposit::bilinear ?
+        1u :
+        std::max(1u, unsigned(std::floor(length / (4. * cell) + 1e-9)));
     h_               = k * cell;
     nx_              = (nx + k - 1) / k;
     ny_              = (ny + k - 1) / k;
@@ -54,6 +60,22 @@ namespace geompm
     return std::size_t(j) * nx_ + std::size_t(i);
   }
 
+  void NonlocalAverage::bilinear(const double x, const double y, long &i0, long &j0, double &tx,
+                                 double &ty) const
+  {
+    const double u = (x - x0_) / h_ - 0.5, v = (y - y0_) / h_ - 0.5;
+    i0 = long(std::floor(u)), j0 = long(std::floor(v));
+    tx = u - i0, ty = v - j0;
+    if (i0 < 0)
+      i0 = 0, tx = 0;
+    if (i0 >= long(nx_) - 1)
+      i0 = long(nx_) - 1, tx = 0;
+    if (j0 < 0)
+      j0 = 0, ty = 0;
+    if (j0 >= long(ny_) - 1)
+      j0 = long(ny_) - 1, ty = 0;
+  }
+
   void NonlocalAverage::average(const std::size_t n, const double *x, const double *y,
                                 const double *V, const double *f, const unsigned char *member,
                                 double *out, const ParallelFor &parallel)
@@ -76,16 +98,35 @@ namespace geompm
         out[p] = 0;
         if (!(V[p] > 0))
           continue;
-        const std::size_t b = bin(x[p], y[p]);
-        const long        i = long(b % nx_), j = long(b / nx_);
-        den_[b] += V[p];
-        ri0 = std::min(ri0, i), ri1 = std::max(ri1, i);
-        rj0 = std::min(rj0, j), rj1 = std::max(rj1, j);
+        // the bins [i, i + di] x [j, j + dj] that take the point, weights wx, wy
+        long   i, j, di = 0, dj = 0;
+        double wx[2] = {1, 0}, wy[2] = {1, 0};
+        if (deposit_ == Deposit::nearest_bin)
+          {
+            const std::size_t b = bin(x[p], y[p]);
+            i = long(b % nx_), j = long(b / nx_);
+          }
+        else
+          {
+            double tx, ty;
+            bilinear(x[p], y[p], i, j, tx, ty);
+            wx[0] = 1 - tx, wx[1] = tx, wy[0] = 1 - ty, wy[1] = ty;
+            di = tx > 0, dj = ty > 0;
+          }
+        for (long b = 0; b <= dj; ++b)
+          for (long a = 0; a <= di; ++a)
+            {
+              const std::size_t c = std::size_t(j + b) * nx_ + std::size_t(i + a);
+              den_[c] += wx[a] * wy[b] * V[p];
+              if (f[p] != 0)
+                num_[c] += wx[a] * wy[b] * V[p] * f[p];
+            }
+        ri0 = std::min(ri0, i), ri1 = std::max(ri1, i + di);
+        rj0 = std::min(rj0, j), rj1 = std::max(rj1, j + dj);
         if (f[p] != 0)
           {
-            num_[b] += V[p] * f[p];
-            si0 = std::min(si0, i), si1 = std::max(si1, i);
-            sj0 = std::min(sj0, j), sj1 = std::max(sj1, j);
+            si0 = std::min(si0, i), si1 = std::max(si1, i + di);
+            sj0 = std::min(sj0, j), sj1 = std::max(sj1, j + dj);
           }
       }
     if (si1 < 0) // nothing to spread
@@ -158,16 +199,9 @@ namespace geompm
       const long   jb = std::clamp(long(std::floor(v + 0.5)), 0L, long(ny_) - 1);
       if (ib < si0 - K || ib > si1 + K || jb < sj0 - K || jb > sj1 + K)
         return;
-      long   i0 = long(std::floor(u)), j0 = long(std::floor(v));
-      double tx = u - i0, ty = v - j0;
-      if (i0 < 0)
-        i0 = 0, tx = 0;
-      if (i0 >= long(nx_) - 1)
-        i0 = long(nx_) - 1, tx = 0;
-      if (j0 < 0)
-        j0 = 0, ty = 0;
-      if (j0 >= long(ny_) - 1)
-        j0 = long(ny_) - 1, ty = 0;
+      long   i0, j0;
+      double tx, ty;
+      bilinear(x[p], y[p], i0, j0, tx, ty);
       const long   i1 = std::min(i0 + 1, long(nx_) - 1), j1 = std::min(j0 + 1, long(ny_) - 1);
       const double w00 = (1 - tx) * (1 - ty), w10 = tx * (1 - ty), w01 = (1 - tx) * ty,
                    w11 = tx * ty;

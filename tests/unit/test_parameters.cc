@@ -373,7 +373,7 @@ TEST(BadInput, SofteningDuctilityNotANumber)
     }
 }
 
-TEST(BadInput, SofteningLengthNeedsSofteningTheMpmAndACell)
+TEST(BadInput, SofteningLengthNeedsSofteningAndACellOrElement)
 {
   const std::string soft = replace(valid, "set Undrained shear strength = 1000",
                                    "set Undrained shear strength = 1000\n"
@@ -394,9 +394,14 @@ TEST(BadInput, SofteningLengthNeedsSofteningTheMpmAndACell)
   msg = error_of(soft, {"Materials/clay/Softening length=" +
                         std::to_string(0.5 * s.grid.cell_size)});
   EXPECT_NE(msg.find("at least the cell size"), std::string::npos) << msg;
-  // the FE has no nonlocal average
-  msg = error_of(soft, {"Materials/clay/Softening length=0.5", "Solver=FE"});
-  EXPECT_NE(msg.find("MPM only"), std::string::npos) << msg;
+  // the FE takes it at least as long as its finest element
+  const Scene fe = read_scene(write("nonlocal_fe.prm", soft),
+                              {"Materials/clay/Softening length=0.5", "Solver=FE",
+                               "FE/Fine element size=0.25"});
+  EXPECT_DOUBLE_EQ(fe.materials[0].strength_law().softening_length, 0.5);
+  msg = error_of(soft, {"Materials/clay/Softening length=0.5", "Solver=both",
+                        "FE/Fine element size=1"});
+  EXPECT_NE(msg.find("at least the FE's finest element size"), std::string::npos) << msg;
   // m < 1 is out of the entry's range
   msg = error_of(soft, {"Materials/clay/Softening length=0.5", "Materials/clay/Nonlocal weight=0.5"});
   EXPECT_NE(msg.find("Nonlocal weight"), std::string::npos) << msg;

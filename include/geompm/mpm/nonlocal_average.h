@@ -32,9 +32,26 @@ namespace geompm
   class NonlocalAverage
   {
   public:
+    /// How a point's V f and V enter the bins: all into the bin that holds
+    /// it (the MPM's points, which sit symmetrically in their cells), or
+    /// shared bilinearly among the four nearest bin centres (scattered
+    /// points such as the FE's Gauss points: with the nearest bin, a
+    /// regular mesh whose Gauss points fall off the bin centres in a
+    /// repeating pattern biases the average by up to 5 % of its peak).
+    enum class Deposit
+    {
+      nearest_bin,
+      bilinear
+    };
+
     /// Bins of a grid of @p nx x @p ny cells of size @p cell from
-    /// (@p x0, @p y0); a Gaussian of length @p length (>= cell).
-    NonlocalAverage(double x0, double y0, double cell, unsigned nx, unsigned ny, double length);
+    /// (@p x0, @p y0); a Gaussian of length @p length (>= cell). With the
+    /// nearest-bin deposit a bin merges k x k cells as above; with the
+    /// bilinear one each cell is a bin (the caller sets their size: the
+    /// deposit and the read-back each widen the kernel by a variance of
+    /// cell^2/6 per direction, 1 % of l^2/2 at cell = l/8).
+    NonlocalAverage(double x0, double y0, double cell, unsigned nx, unsigned ny, double length,
+                    Deposit deposit = Deposit::nearest_bin);
 
     /// A parallel loop: calls body(begin, end) over chunks of [0, n).
     using ParallelFor =
@@ -55,10 +72,15 @@ namespace geompm
   private:
     double              x0_, y0_, h_; ///< origin, bin size (k cells)
     unsigned            nx_, ny_;
+    Deposit             deposit_;
     std::vector<double> weights_;   ///< w(k h), k = 0 .. taps
     std::vector<double> num_, den_; ///< bin sums, then their convolution
     std::vector<double> tmp_num_, tmp_den_;
 
     std::size_t bin(const double x, const double y) const;
+    /// The bin-centre cell (i0, j0) below-left of (x, y) and the bilinear
+    /// fractions (tx, ty) to (i0 + 1, j0 + 1), both clamped at the edges
+    /// (the read-back's and the bilinear deposit's stencil).
+    void bilinear(double x, double y, long &i0, long &j0, double &tx, double &ty) const;
   };
 } // namespace geompm
