@@ -40,7 +40,11 @@ GAPS = {
         "xi95 = 10 is low: 5.957 (-6.5 %) with the case's 2400 "
         "increments, 6.07-6.11 (-4.1 to -4.7 %) with 4800-9600, and lower "
         "again with D/40 elements: the local softening law's mesh "
-        "dependence moves it away from the reference (theory 9.8, 9.9)."),
+        "dependence moves it away from the reference (theory 9.8, 9.9). "
+        "With the regularised softening in the FE (`Softening length` = "
+        "D/10, not SPEC 4's law) xi95 = 10 gives 6.149, 6.148 and 6.158 "
+        "with D/20, D/30 and D/40 elements (-3.5 to -3.3 %; "
+        "`verification/studies/nonlocal_softening tbar_fe`, theory 5.3)."),
     "runout_rotated": (
         "The run-out meets its target; the peak front velocity is below "
         "the band, as the reference MPM's 3.8 m/s is. One change at a "
@@ -72,5 +76,7 @@ GAPS = {
         "(theory 9.5). With the MPM's regularised softening (`Softening "
         "length` = 1 m, not SPEC 4's law) the run-out stays within "
         "32.27-33.75 m from h = 0.5 to 0.1 m (32.88 m at 0.1 m; "
-        "`verification/studies/nonlocal_softening runout`, theory 5.3)."),
+        "`verification/studies/nonlocal_softening runout`, theory 5.3), and "
+        "our FE with the same length runs 31.55 m at 0.5 m elements "
+        "(`... runout_fe 0.5`)."),
 }
