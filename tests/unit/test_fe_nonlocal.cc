@@ -22,7 +22,7 @@ using namespace dealii;
 
 namespace
 {
-  constexpr std::size_t n_state = 3; // (something, xi, something): xi at 1
+  constexpr std::size_t n_state = 3; // a state of three entries, xi the middle one
   using State                   = std::vector<std::array<double, n_state>>;
 
   struct Mesh

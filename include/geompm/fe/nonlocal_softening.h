@@ -10,10 +10,11 @@
 // the same Gaussian average as the MPM's (NonlocalAverage, on bins of l/8
 // over the Gauss points of the mesh at the start of the increment, V_q their
 // J x W, each shared bilinearly among the four nearest bins: Gauss points
-// of a regular mesh fall off the bin centres in a repeating pattern). As in the MPM the stress of the increment was returned with the
-// local dxi; the strength of the next increment takes D(xi) of the averaged
-// one (the FE's softening is explicit in xi already: an increment's
-// strength is that of its converged start).
+// of a regular mesh fall off the bin centres in a repeating pattern). As in
+// the MPM the stress of the increment was returned with the local dxi; the
+// strength of the next increment takes D(xi) of the averaged one (the FE's
+// softening is explicit in xi already: an increment's strength is that of
+// its converged start).
 //
 // FE sources only (deal.II).
 
@@ -43,6 +44,8 @@ namespace geompm
     using namespace dealii;
     const unsigned    nq = quadrature.size();
     const std::size_t n  = state.size();
+    if (n == 0)
+      return;
     std::vector<double>        x(n), y(n), V(n), dxi(n), avg(n, 0.);
     std::vector<unsigned char> member(n, 1);
     FEValues<2> fev(mapping, dof.get_fe(), quadrature, update_quadrature_points | update_JxW_values);
@@ -62,8 +65,6 @@ namespace geompm
             y0 = std::min(y0, p[1]), y1 = std::max(y1, p[1]);
           }
       }
-    if (n == 0)
-      return;
     // bins of l/8 over the Gauss points' box (bilinear deposit and read-back
     // widen the kernel by 1 % in variance; the bins cost nothing beside the
     // Newton solves)
