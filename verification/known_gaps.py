@@ -48,7 +48,8 @@ GAPS = {
         "5.7 % below our MPM's 6.524; with 80 increments per element the FE "
         "gives 6.197 (160: 6.207), the MPM 6.454 and 6.505 with a quarter "
         "and a sixteenth of the bar's inertia, and the interface, the FE's "
-        "outer mesh and the MPM's points are not the difference (theory 5.3, *Where the MPM and the FE differ*)."),
+        "outer mesh and the MPM's points are not the difference (theory "
+        "5.3, *Where the MPM and the FE differ*)."),
     "runout_rotated": (
         "The run-out meets its target; the peak front velocity is below "
         "the band, as the reference MPM's 3.8 m/s is. One change at a "
